@@ -1,0 +1,118 @@
+//! Command line: parse arguments, load the scene, print the plan or run, map errors to exit codes.
+
+use clap::Parser;
+use std::path::PathBuf;
+
+use crate::run::{RunError, RunOptions, run};
+use crate::scene;
+use crate::simulation::Simulation;
+
+/// Exit code for bad input (scene, arguments, output folder).
+pub const EXIT_INPUT: i32 = 2;
+/// Exit code when a health check stopped the run.
+pub const EXIT_UNSTABLE: i32 = 3;
+
+/// sph-ecs: free-surface SPH (dam breaks, sloshing) on bevy_ecs.
+#[derive(Parser, Debug)]
+#[command(name = "sph-ecs", version, about)]
+pub struct Cli {
+    /// The scene file (RON), for example scenes/dambreak.ron.
+    pub scene: PathBuf,
+    /// Output folder [default: out/<scene name>/].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Print the ordered systems (and why any is skipped), then exit.
+    #[arg(long)]
+    pub plan: bool,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Override a scene field by its path, checked like the file: --set spacing=0.0025.
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    pub sets: Vec<String>,
+    /// Martin & Moyce front data for the front figure [default: the scene's reference_data].
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
+    /// Overwrite results already in the output folder.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Runs the command line; returns the process exit code.
+pub fn main_with_args(args: impl IntoIterator<Item = std::ffi::OsString>) -> i32 {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { EXIT_INPUT } else { 0 };
+        }
+    };
+    let loaded = match scene::load(&cli.scene, &cli.sets) {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    if cli.plan {
+        let sim = Simulation::new(&loaded.scene);
+        let info = sim.info();
+        println!(
+            "scene {} ({}): {} particles ({} fluid, {} wall, {} ghost)",
+            loaded.scene.name,
+            cli.scene.display(),
+            info.total(),
+            info.fluid,
+            info.wall,
+            info.ghost
+        );
+        print!("{}", sim.plan());
+        return 0;
+    }
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = cli.threads {
+        if n == 0 {
+            eprintln!("error: --threads must be at least 1");
+            return EXIT_INPUT;
+        }
+        builder = builder.num_threads(n);
+    }
+    let pool = match builder.build() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: cannot start the thread pool: {e}");
+            return 1;
+        }
+    };
+    let reference = cli.reference.clone().or_else(|| {
+        loaded
+            .scene
+            .reference_data
+            .as_deref()
+            .map(|p| loaded.resolve(p))
+    });
+    let opts = RunOptions {
+        out: cli
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out").join(&loaded.scene.name)),
+        quiet: cli.quiet,
+        progress: true,
+        reference,
+        force: cli.force,
+    };
+    match pool.install(|| run(&loaded, &opts)) {
+        Ok(_) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            match e {
+                RunError::Input(_) => EXIT_INPUT,
+                RunError::Unstable { .. } => EXIT_UNSTABLE,
+                RunError::Io(_) | RunError::Plot(_) => 1,
+            }
+        }
+    }
+}

@@ -1,0 +1,121 @@
+//! Measurements of a snapshot: surge front, residual column height, energies, extremes.
+
+use glam::DVec2;
+
+use crate::components::Kind;
+use crate::neighbours::CellGrid;
+use crate::output::Snapshot;
+
+/// One row of the time series.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Sample {
+    /// Time, s.
+    pub t: f64,
+    /// Dimensionless time t·sqrt(g/H).
+    pub tn: f64,
+    /// Surge front: the right edge of the rightmost fluid particle with a fluid neighbour within
+    /// 2 l0 (so lone spray does not count), m from the back wall.
+    pub front: f64,
+    /// Residual column height at the back wall: the top edge of the highest connected fluid
+    /// particle within 2 l0 of the wall, m.
+    pub column_height: f64,
+    /// Kinetic energy of the fluid, J per metre of depth.
+    pub e_kin: f64,
+    /// Potential energy of the fluid above y = 0, J per metre of depth.
+    pub e_pot: f64,
+    /// Largest fluid speed, m/s.
+    pub max_speed: f64,
+    /// Smallest fluid density, kg/m³.
+    pub rho_min: f64,
+    /// Largest fluid density, kg/m³.
+    pub rho_max: f64,
+}
+
+/// Measures a snapshot; `mass` is the particle mass, `l0` the spacing, `g` gravity (m/s²).
+pub fn sample(snap: &Snapshot, mass: f64, l0: f64, g: f64) -> Sample {
+    let fluid: Vec<usize> = (0..snap.len())
+        .filter(|&i| snap.kind[i] == Kind::Fluid)
+        .collect();
+    let pos: Vec<DVec2> = fluid.iter().map(|&i| snap.position[i]).collect();
+    let connected = connected_mask(&pos, 2.0 * l0);
+    let mut s = Sample {
+        t: snap.time,
+        tn: snap.tn,
+        rho_min: f64::INFINITY,
+        rho_max: f64::NEG_INFINITY,
+        ..Default::default()
+    };
+    // Fixed order, one thread: the same sums whatever the thread count.
+    for (k, &i) in fluid.iter().enumerate() {
+        let (x, u, rho) = (snap.position[i], snap.velocity[i], snap.density[i]);
+        s.e_kin += 0.5 * mass * u.length_squared();
+        s.e_pot += mass * g * x.y;
+        s.max_speed = s.max_speed.max(u.length());
+        s.rho_min = s.rho_min.min(rho);
+        s.rho_max = s.rho_max.max(rho);
+        if connected[k] {
+            s.front = s.front.max(x.x + 0.5 * l0);
+            if x.x < 2.0 * l0 {
+                s.column_height = s.column_height.max(x.y + 0.5 * l0);
+            }
+        }
+    }
+    if fluid.is_empty() {
+        s.rho_min = 0.0;
+        s.rho_max = 0.0;
+    }
+    s
+}
+
+/// For each point, whether another point lies within `radius`.
+fn connected_mask(pos: &[DVec2], radius: f64) -> Vec<bool> {
+    let mut grid = CellGrid::default();
+    let mut order = Vec::new();
+    if grid.build(pos, radius, &mut order).is_err() {
+        return vec![false; pos.len()];
+    }
+    let sorted: Vec<DVec2> = order.iter().map(|&i| pos[i as usize]).collect();
+    let mut out = vec![false; pos.len()];
+    for (slot, &orig) in order.iter().enumerate() {
+        let p = sorted[slot];
+        out[orig as usize] = grid
+            .candidates(p)
+            .into_iter()
+            .flatten()
+            .any(|b| b != slot && (sorted[b] - p).length_squared() < radius * radius);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn snap(points: &[(f64, f64)]) -> Snapshot {
+        let n = points.len();
+        Snapshot {
+            position: points.iter().map(|&(x, y)| DVec2::new(x, y)).collect(),
+            velocity: vec![DVec2::new(1.0, 0.0); n],
+            density: vec![1000.0; n],
+            pressure: vec![0.0; n],
+            kind: vec![Kind::Fluid; n],
+            free_surface: vec![false; n],
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn lone_spray_is_not_the_front() {
+        let l0 = 0.01;
+        let s = sample(
+            &snap(&[(0.005, 0.005), (0.015, 0.005), (0.025, 0.005), (0.3, 0.005)]),
+            0.1,
+            l0,
+            9.81,
+        );
+        assert!((s.front - 0.03).abs() < 1e-12, "front {}", s.front);
+        assert!((s.column_height - 0.01).abs() < 1e-12);
+        assert!((s.e_kin - 4.0 * 0.05).abs() < 1e-12);
+        assert_eq!(s.max_speed, 1.0);
+    }
+}

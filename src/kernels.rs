@@ -1,0 +1,188 @@
+//! Smoothing kernels as small types, so the pair loops are monomorphised per kernel.
+
+use glam::DVec2;
+use std::f64::consts::PI;
+
+/// A 2D smoothing kernel W(r, h) with compact support.
+pub trait Kernel: Copy + Send + Sync + 'static {
+    /// Name shown in the plan.
+    const NAME: &'static str;
+    /// Builds the kernel for smoothing length `h`, m.
+    fn new(h: f64) -> Self;
+    /// Support radius, m: W = 0 for r ≥ support.
+    fn support(&self) -> f64;
+    /// W(r), 1/m².
+    fn w(&self, r: f64) -> f64;
+    /// (1/r)·dW/dr, finite at r = 0, so that ∇_a W_ab = r_ab · grad_factor(|r_ab|).
+    fn grad_factor(&self, r: f64) -> f64;
+    /// ∇_a W_ab for r_ab = r_a − r_b.
+    #[inline(always)]
+    fn grad(&self, rab: DVec2, r: f64) -> DVec2 {
+        rab * self.grad_factor(r)
+    }
+}
+
+/// The paper's cubic spline, eq. (21): support 2h.
+#[derive(Clone, Copy, Debug)]
+pub struct CubicSpline {
+    inv_h: f64,
+    sigma: f64,
+}
+
+impl Kernel for CubicSpline {
+    const NAME: &'static str = "cubic spline";
+
+    fn new(h: f64) -> Self {
+        CubicSpline {
+            inv_h: 1.0 / h,
+            sigma: 10.0 / (7.0 * PI * h * h),
+        }
+    }
+
+    fn support(&self) -> f64 {
+        2.0 / self.inv_h
+    }
+
+    #[inline(always)]
+    fn w(&self, r: f64) -> f64 {
+        let s = r * self.inv_h;
+        if s < 1.0 {
+            self.sigma * (1.0 - 1.5 * s * s + 0.75 * s * s * s)
+        } else if s < 2.0 {
+            let t = 2.0 - s;
+            self.sigma * 0.25 * t * t * t
+        } else {
+            0.0
+        }
+    }
+
+    #[inline(always)]
+    fn grad_factor(&self, r: f64) -> f64 {
+        let s = r * self.inv_h;
+        let c = self.sigma * self.inv_h * self.inv_h;
+        if s < 1.0 {
+            c * (-3.0 + 2.25 * s)
+        } else if s < 2.0 {
+            let t = 2.0 - s;
+            c * (-0.75 * t * t / s)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Wendland C2 in 2D: support 2h, no pairing instability.
+#[derive(Clone, Copy, Debug)]
+pub struct WendlandC2 {
+    inv_h: f64,
+    sigma: f64,
+}
+
+impl Kernel for WendlandC2 {
+    const NAME: &'static str = "Wendland C2";
+
+    fn new(h: f64) -> Self {
+        WendlandC2 {
+            inv_h: 1.0 / h,
+            sigma: 7.0 / (4.0 * PI * h * h),
+        }
+    }
+
+    fn support(&self) -> f64 {
+        2.0 / self.inv_h
+    }
+
+    #[inline(always)]
+    fn w(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        if q < 2.0 {
+            let t = 1.0 - 0.5 * q;
+            self.sigma * t * t * t * t * (2.0 * q + 1.0)
+        } else {
+            0.0
+        }
+    }
+
+    #[inline(always)]
+    fn grad_factor(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        if q < 2.0 {
+            let t = 1.0 - 0.5 * q;
+            -5.0 * self.sigma * self.inv_h * self.inv_h * t * t * t
+        } else {
+            0.0
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// ∫W dA over a fine lattice, by a midpoint sum.
+    fn integral<K: Kernel>(k: K, h: f64) -> f64 {
+        let n = 400;
+        let d = 4.0 * h / n as f64;
+        let mut sum = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                let x = -2.0 * h + (i as f64 + 0.5) * d;
+                let y = -2.0 * h + (j as f64 + 0.5) * d;
+                sum += k.w((x * x + y * y).sqrt()) * d * d;
+            }
+        }
+        sum
+    }
+
+    fn check_gradient<K: Kernel>(k: K, h: f64) {
+        let eps = 1e-7 * h;
+        for i in 1..40 {
+            let r = i as f64 * 0.05 * h;
+            let fd = (k.w(r + eps) - k.w(r - eps)) / (2.0 * eps);
+            let an = k.grad_factor(r) * r;
+            let scale = k.w(0.0) / h;
+            assert!(
+                (fd - an).abs() < 1e-6 * scale,
+                "{} at r/h={}: fd {fd} vs {an}",
+                K::NAME,
+                r / h
+            );
+        }
+        // The vector gradient points from b to a times dW/dr.
+        let rab = DVec2::new(0.3 * h, -0.4 * h);
+        let g = k.grad(rab, rab.length());
+        let fd_x = (k.w((rab + DVec2::X * eps).length()) - k.w((rab - DVec2::X * eps).length()))
+            / (2.0 * eps);
+        assert!((g.x - fd_x).abs() < 1e-6 * k.w(0.0) / h);
+    }
+
+    #[test]
+    fn cubic_spline_normalised() {
+        let h = 0.004;
+        let i = integral(CubicSpline::new(h), h);
+        assert!((i - 1.0).abs() < 1e-4, "∫W = {i}");
+    }
+
+    #[test]
+    fn wendland_normalised() {
+        let h = 0.0065;
+        let i = integral(WendlandC2::new(h), h);
+        assert!((i - 1.0).abs() < 1e-4, "∫W = {i}");
+    }
+
+    #[test]
+    fn gradients_match_finite_differences() {
+        check_gradient(CubicSpline::new(0.004), 0.004);
+        check_gradient(WendlandC2::new(0.004), 0.004);
+    }
+
+    #[test]
+    fn kernels_vanish_at_support() {
+        let k = CubicSpline::new(1.0);
+        assert_eq!(k.w(2.0), 0.0);
+        assert_eq!(k.grad_factor(2.5), 0.0);
+        assert!(k.w(1.999) > 0.0);
+        let w = WendlandC2::new(1.0);
+        assert_eq!(w.w(2.0), 0.0);
+    }
+}

@@ -1,0 +1,25 @@
+//! sph-ecs: free-surface Smoothed Particle Hydrodynamics on bevy_ecs.
+//!
+//! Where things live: particle state in [`components`], run parameters in [`resources`], the
+//! case file in [`scene`], the world's construction in [`setup`], the ordered systems in
+//! [`schedule`] and [`systems`] (one file per stage: density, ghosts, free surface, momentum,
+//! integrate), kernels in [`kernels`], the equation of state in [`eos`], neighbour search in
+//! [`neighbours`], measurements in [`diagnostics`], files in [`output`].
+
+pub mod cli;
+pub mod components;
+pub mod diagnostics;
+pub mod eos;
+pub mod kernels;
+pub mod neighbours;
+pub mod output;
+pub mod reference;
+pub mod resources;
+pub mod run;
+pub mod scene;
+pub mod scene_text;
+pub mod schedule;
+pub mod setup;
+pub mod simulation;
+pub mod solver_arrays;
+pub mod systems;

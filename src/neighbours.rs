@@ -1,0 +1,184 @@
+//! Cell-linked list: particles bucketed into square cells of the kernel support, stored
+//! contiguously by cell, so the candidates of a particle are three contiguous index ranges
+//! (the rows of its 3×3 block of cells).
+
+use glam::DVec2;
+use std::ops::Range;
+
+/// Why the grid could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GridError {
+    /// A position was NaN or infinite.
+    #[error("particle {0} has a non-finite position")]
+    NonFinite(usize),
+    /// The particles spread over more cells than memory allows.
+    #[error("particles spread over {0} cells: a particle has escaped the domain")]
+    TooManyCells(usize),
+}
+
+/// A uniform grid over the particles' bounding box, rebuilt each step.
+#[derive(Clone, Debug, Default)]
+pub struct CellGrid {
+    origin: DVec2,
+    inv_cell: f64,
+    nx: usize,
+    ny: usize,
+    /// `cell_start[c]..cell_start[c + 1]` are the sorted indices in cell `c` (row-major).
+    cell_start: Vec<u32>,
+    /// Scratch: the cell of each input point.
+    cell_of: Vec<u32>,
+}
+
+/// More cells than this per particle means something flew away (a tank is dense).
+const MAX_CELLS_PER_PARTICLE: usize = 64;
+
+impl CellGrid {
+    /// Buckets `points` into cells of size `cell`; writes into `order` the input index of each
+    /// sorted slot (a counting sort, stable, so equal cells keep input order).
+    pub fn build(
+        &mut self,
+        points: &[DVec2],
+        cell: f64,
+        order: &mut Vec<u32>,
+    ) -> Result<(), GridError> {
+        let mut lo = DVec2::splat(f64::INFINITY);
+        let mut hi = DVec2::splat(f64::NEG_INFINITY);
+        for (i, p) in points.iter().enumerate() {
+            if !p.is_finite() {
+                return Err(GridError::NonFinite(i));
+            }
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        if points.is_empty() {
+            lo = DVec2::ZERO;
+            hi = DVec2::ZERO;
+        }
+        self.inv_cell = 1.0 / cell;
+        // One empty cell of margin on each side keeps the 3×3 stencil in range without checks.
+        self.origin = lo - DVec2::splat(cell);
+        let span = (hi - self.origin) * self.inv_cell;
+        let (nxf, nyf) = (span.x.floor() + 2.0, span.y.floor() + 2.0);
+        let limit = MAX_CELLS_PER_PARTICLE * points.len().max(1024);
+        if nxf * nyf > limit as f64 {
+            return Err(GridError::TooManyCells((nxf * nyf) as usize));
+        }
+        self.nx = nxf as usize;
+        self.ny = nyf as usize;
+        let ncells = self.nx * self.ny;
+
+        self.cell_start.clear();
+        self.cell_start.resize(ncells + 1, 0);
+        self.cell_of.clear();
+        for p in points {
+            let c = self.cell_index(*p);
+            self.cell_of.push(c as u32);
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..ncells {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        order.clear();
+        order.resize(points.len(), 0);
+        // Fill with a running cursor per cell, reusing cell_start shifted by one.
+        let mut cursor: Vec<u32> = self.cell_start[..ncells].to_vec();
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            let slot = &mut cursor[c as usize];
+            order[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        Ok(())
+    }
+
+    /// Row-major cell index of a point inside the grid.
+    #[inline(always)]
+    fn cell_index(&self, p: DVec2) -> usize {
+        let q = (p - self.origin) * self.inv_cell;
+        let cx = (q.x as usize).min(self.nx - 1);
+        let cy = (q.y as usize).min(self.ny - 1);
+        cy * self.nx + cx
+    }
+
+    /// The three contiguous ranges of sorted indices that may lie within one cell size of `p`.
+    #[inline(always)]
+    pub fn candidates(&self, p: DVec2) -> [Range<usize>; 3] {
+        let q = (p - self.origin) * self.inv_cell;
+        let cx = (q.x as usize).clamp(1, self.nx.saturating_sub(2).max(1));
+        let cy = (q.y as usize).clamp(1, self.ny.saturating_sub(2).max(1));
+        let row = |y: usize| {
+            let first = y * self.nx + cx - 1;
+            self.cell_start[first] as usize
+                ..self.cell_start[(first + 3).min(self.nx * self.ny)] as usize
+        };
+        [row(cy - 1), row(cy), row((cy + 1).min(self.ny - 1))]
+    }
+
+    /// Number of cells (for diagnostics and tests).
+    pub fn cell_count(&self) -> usize {
+        self.nx * self.ny
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every pair within the cell size is found through the candidates, against brute force.
+    #[test]
+    fn candidates_cover_all_close_pairs() {
+        let mut pts = Vec::new();
+        let mut s = 12345u64;
+        for _ in 0..500 {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let x = (s >> 11) as f64 / (1u64 << 53) as f64;
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let y = (s >> 11) as f64 / (1u64 << 53) as f64;
+            pts.push(DVec2::new(x * 0.3 - 0.1, y * 0.2));
+        }
+        let cell = 0.02;
+        let mut grid = CellGrid::default();
+        let mut order = Vec::new();
+        grid.build(&pts, cell, &mut order).unwrap();
+        let sorted: Vec<DVec2> = order.iter().map(|&i| pts[i as usize]).collect();
+        let mut seen = order.clone();
+        seen.sort();
+        assert_eq!(
+            seen,
+            (0..500).collect::<Vec<u32>>(),
+            "order is a permutation"
+        );
+        for (a, pa) in sorted.iter().enumerate() {
+            let mut found: Vec<usize> = grid
+                .candidates(*pa)
+                .into_iter()
+                .flatten()
+                .filter(|&b| (sorted[b] - *pa).length() < cell)
+                .collect();
+            found.sort();
+            let brute: Vec<usize> = (0..sorted.len())
+                .filter(|&b| (sorted[b] - *pa).length() < cell)
+                .collect();
+            assert_eq!(found, brute, "particle {a}");
+        }
+    }
+
+    #[test]
+    fn non_finite_and_escaped_particles_are_errors() {
+        let mut grid = CellGrid::default();
+        let mut order = Vec::new();
+        let bad = [DVec2::ZERO, DVec2::new(f64::NAN, 0.0)];
+        assert_eq!(
+            grid.build(&bad, 0.1, &mut order),
+            Err(GridError::NonFinite(1))
+        );
+        let far = [DVec2::ZERO, DVec2::new(1e9, 1e9)];
+        assert!(matches!(
+            grid.build(&far, 0.1, &mut order),
+            Err(GridError::TooManyCells(_))
+        ));
+    }
+}

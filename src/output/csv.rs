@@ -1,0 +1,35 @@
+//! The CSV time series, rewritten atomically each time it is saved so a stopped run keeps
+//! every row written so far.
+
+use std::io;
+use std::path::Path;
+
+use crate::diagnostics::Sample;
+use crate::output::atomic::write_atomic;
+
+/// Column names of the time series, SI units.
+pub const HEADER: &str =
+    "t_s,tn,front_m,column_height_m,e_kin_J_per_m,e_pot_J_per_m,max_speed_m_per_s,rho_min,rho_max";
+
+/// Writes all rows to `path`.
+pub fn write_series(path: &Path, rows: &[Sample]) -> io::Result<()> {
+    write_atomic(path, |w| {
+        writeln!(w, "{HEADER}")?;
+        for r in rows {
+            writeln!(
+                w,
+                "{:.8},{:.6},{:.6},{:.6},{:.8e},{:.8e},{:.6},{:.4},{:.4}",
+                r.t,
+                r.tn,
+                r.front,
+                r.column_height,
+                r.e_kin,
+                r.e_pot,
+                r.max_speed,
+                r.rho_min,
+                r.rho_max
+            )?;
+        }
+        Ok(())
+    })
+}

@@ -1,0 +1,75 @@
+//! Resources: the parameters a scene resolves to, the clock, and the features a scene uses.
+
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+
+/// Physical and numerical parameters, SI units, fixed for a run.
+#[derive(Resource, Clone, Debug)]
+pub struct SimParams {
+    /// Reference density ρ0, kg/m³.
+    pub rho0: f64,
+    /// Gravity vector, m/s².
+    pub gravity: DVec2,
+    /// Initial particle spacing l0, m.
+    pub spacing: f64,
+    /// Smoothing length h, m.
+    pub h: f64,
+    /// Artificial sound speed C, m/s.
+    pub sound_speed: f64,
+    /// Tait exponent γ.
+    pub gamma: f64,
+    /// Tait stiffness B = ρ0 C² / γ, Pa.
+    pub tait_b: f64,
+    /// Dynamic viscosity μ, Pa·s.
+    pub viscosity: f64,
+    /// Free-surface threshold β: fluid with ρ < β ρ0 is free surface.
+    pub beta: f64,
+    /// Time step Δt, s.
+    pub dt: f64,
+    /// Initial water depth H, m (the reference length of the dimensionless time).
+    pub depth: f64,
+    /// Fluid must stay inside this box (lower-left, upper-right), m.
+    pub domain: (DVec2, DVec2),
+}
+
+impl SimParams {
+    /// The dimensionless time t·sqrt(g/H) for physical time `t`.
+    pub fn tn(&self, t: f64) -> f64 {
+        t * (self.gravity.length() / self.depth).sqrt()
+    }
+
+    /// Kernel support radius 2h, m (the cell size of the neighbour grid).
+    pub fn support(&self) -> f64 {
+        2.0 * self.h
+    }
+}
+
+/// Simulated time and step count.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct SimClock {
+    /// Physical time, s.
+    pub time: f64,
+    /// Completed time steps.
+    pub step: u64,
+}
+
+/// Which optional parts of the physics a scene uses; run conditions read it.
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Features {
+    /// The scene has wall particles with ghost rows behind them.
+    pub ghosts: bool,
+    /// μ > 0: the laminar viscous term runs.
+    pub viscosity: bool,
+    /// The density-threshold free-surface condition is on.
+    pub free_surface: bool,
+}
+
+/// The integrator stage being evaluated (a symplectic step evaluates forces twice).
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Stage {
+    /// First half: forces at the start-of-step state.
+    #[default]
+    Predictor,
+    /// Second half: forces at the mid-step state.
+    Corrector,
+}

@@ -1,0 +1,541 @@
+//! Scene files: the RON case definition, its defaults, and every check made before a run.
+
+use serde::Deserialize;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use crate::scene_text::{apply_set, find_field, line_col};
+
+/// A time given either in seconds or as the dimensionless t·sqrt(g/H).
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
+pub enum Time {
+    /// Physical time, s.
+    Seconds(f64),
+    /// Dimensionless time tn = t·sqrt(g/H), H the initial water depth.
+    Tn(f64),
+}
+
+impl Time {
+    /// The time in seconds, given sqrt(g/H) in 1/s.
+    pub fn seconds(self, rate: f64) -> f64 {
+        match self {
+            Time::Seconds(s) => s,
+            Time::Tn(tn) => tn / rate,
+        }
+    }
+
+    fn value(self) -> f64 {
+        match self {
+            Time::Seconds(v) | Time::Tn(v) => v,
+        }
+    }
+}
+
+/// How the artificial sound speed C is chosen.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
+pub enum SoundSpeed {
+    /// C = sqrt(k·g·H), eq. (14) with k = 200.
+    FromDepth(f64),
+    /// C in m/s.
+    Fixed(f64),
+}
+
+/// Smoothing kernel.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum KernelChoice {
+    /// The paper's cubic spline, eq. (21).
+    #[default]
+    CubicSpline,
+    /// Wendland C2.
+    WendlandC2,
+}
+
+/// Boundary treatment of the tank walls.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
+pub enum Boundary {
+    /// Fixed wall particles on the wall lines and this many rows of ghost particles behind them.
+    GhostRows(u32),
+    /// No walls at all (fluid in free fall; mostly for tests).
+    NoWalls,
+}
+
+/// Free-surface treatment.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
+pub enum FreeSurfaceChoice {
+    /// Fluid with ρ < β ρ0 is free surface and gets p = 0, eqs. (19, 20); the value is β.
+    DensityThreshold(f64),
+    /// No free-surface condition.
+    Off,
+}
+
+/// The tank: left wall at x = 0, floor at y = 0, right wall at x = length.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Tank {
+    /// Inner length, m.
+    pub length: f64,
+    /// Height of the side walls, m.
+    pub height: f64,
+}
+
+/// The water column, standing against the left wall on the floor at t = 0.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Column {
+    /// Width L, m.
+    pub width: f64,
+    /// Height H (the water depth), m.
+    pub height: f64,
+}
+
+/// A whole case definition, as read from a `.ron` file.
+#[derive(Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Short name; the default output folder is `out/<name>/`.
+    pub name: String,
+    /// Free text shown in the plan.
+    #[serde(default)]
+    pub description: String,
+    /// Gravity magnitude, m/s², acting in −y.
+    #[serde(default = "defaults::gravity")]
+    pub gravity: f64,
+    /// Reference density ρ0, kg/m³.
+    #[serde(default = "defaults::rho0")]
+    pub rho0: f64,
+    /// Initial particle spacing l0, m.
+    pub spacing: f64,
+    /// Smoothing length over spacing, h/l0.
+    #[serde(default = "defaults::h_ratio")]
+    pub h_ratio: f64,
+    /// Smoothing kernel.
+    #[serde(default)]
+    pub kernel: KernelChoice,
+    /// Dynamic viscosity μ, Pa·s (0 switches the viscous term off).
+    pub viscosity: f64,
+    /// Artificial sound speed.
+    #[serde(default = "defaults::sound_speed")]
+    pub sound_speed: SoundSpeed,
+    /// Tait exponent γ.
+    #[serde(default = "defaults::gamma")]
+    pub gamma: f64,
+    /// Constant time step Δt, s.
+    pub time_step: f64,
+    /// Courant number of the check Δt ≤ cfl·h/C (eq. 22 uses 0.25).
+    #[serde(default = "defaults::cfl")]
+    pub cfl: f64,
+    /// When the run ends.
+    pub end: Time,
+    /// When to write snapshots (VTK and PNG).
+    #[serde(default)]
+    pub snapshots: Vec<Time>,
+    /// Write a CSV row every this many steps.
+    #[serde(default = "defaults::output_every")]
+    pub output_every: u32,
+    /// The tank.
+    pub tank: Tank,
+    /// The water column.
+    pub column: Column,
+    /// Wall treatment.
+    #[serde(default = "defaults::boundary")]
+    pub boundary: Boundary,
+    /// Free-surface treatment.
+    #[serde(default = "defaults::free_surface")]
+    pub free_surface: FreeSurfaceChoice,
+    /// Martin & Moyce surge-front CSV for the front figure, relative to the scene file.
+    #[serde(default)]
+    pub reference_data: Option<String>,
+}
+
+mod defaults {
+    use super::*;
+    pub fn gravity() -> f64 {
+        9.81
+    }
+    pub fn rho0() -> f64 {
+        1000.0
+    }
+    pub fn h_ratio() -> f64 {
+        0.8
+    }
+    pub fn sound_speed() -> SoundSpeed {
+        SoundSpeed::FromDepth(200.0)
+    }
+    pub fn gamma() -> f64 {
+        7.0
+    }
+    pub fn cfl() -> f64 {
+        0.25
+    }
+    pub fn output_every() -> u32 {
+        20
+    }
+    pub fn boundary() -> Boundary {
+        Boundary::GhostRows(4)
+    }
+    pub fn free_surface() -> FreeSurfaceChoice {
+        FreeSurfaceChoice::DensityThreshold(0.99)
+    }
+}
+
+/// Most particles a scene may ask for; each costs a few hundred bytes.
+pub const MAX_PARTICLES: u64 = 50_000_000;
+/// Approximate resident bytes per particle (components, solver arrays, output copies).
+pub const BYTES_PER_PARTICLE: u64 = 600;
+
+/// A scene error, located in the file (or in a `--set`) when it can be.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    /// The scene file.
+    pub file: PathBuf,
+    /// 1-based line and column, when known.
+    pub at: Option<(usize, usize)>,
+    /// The `--set` the error comes from, when it does.
+    pub from_set: Option<String>,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some((l, c)) = self.at {
+            write!(f, ":{l}:{c}")?;
+        }
+        write!(f, ": ")?;
+        if let Some(s) = &self.from_set {
+            write!(f, "in --set {s}: ")?;
+        }
+        write!(f, "{}", self.message)
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+/// A scene as loaded: the parsed values, the text they came from and where it lives.
+#[derive(Debug, Clone)]
+pub struct LoadedScene {
+    /// The checked scene.
+    pub scene: Scene,
+    /// The scene file's path.
+    pub path: PathBuf,
+}
+
+impl LoadedScene {
+    /// Resolves a path written in the scene relative to the scene file's folder.
+    pub fn resolve(&self, p: &str) -> PathBuf {
+        let p = Path::new(p);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.path.parent().unwrap_or(Path::new(".")).join(p)
+        }
+    }
+}
+
+/// Reads, patches with `sets`, parses and checks a scene file.
+pub fn load(path: &Path, sets: &[String]) -> Result<LoadedScene, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        file: path.to_path_buf(),
+        at: None,
+        from_set: None,
+        message: format!("cannot read the scene file: {e}"),
+    })?;
+    let scene = parse(&text, path, sets)?;
+    Ok(LoadedScene {
+        scene,
+        path: path.to_path_buf(),
+    })
+}
+
+/// Parses and checks scene text (`path` names it in errors); `sets` are `field=value` overrides.
+pub fn parse(text: &str, path: &Path, sets: &[String]) -> Result<Scene, SceneError> {
+    let err = |at, from_set: Option<&String>, message: String| SceneError {
+        file: path.to_path_buf(),
+        at,
+        from_set: from_set.cloned(),
+        message,
+    };
+    let mut text = text.to_string();
+    // Which byte ranges hold `--set` values, so errors there name the `--set`.
+    let mut patched: Vec<(String, String, std::ops::Range<usize>)> = Vec::new();
+    for s in sets {
+        let (t, range) = apply_set(&text, s).map_err(|e| err(None, Some(s), e.to_string()))?;
+        let grow = t.len() as isize - text.len() as isize;
+        for (_, _, r) in patched.iter_mut() {
+            if r.start >= range.start {
+                *r = (r.start as isize + grow) as usize..(r.end as isize + grow) as usize;
+            }
+        }
+        text = t;
+        let path = s
+            .split_once('=')
+            .map_or(s.as_str(), |(p, _)| p.trim())
+            .to_string();
+        patched.retain(|(p, _, _)| *p != path);
+        patched.push((path, s.clone(), range));
+    }
+    let set_at = |offset: usize| {
+        patched
+            .iter()
+            .find(|(_, _, r)| r.start <= offset && offset <= r.end)
+            .map(|(_, s, _)| s)
+    };
+
+    let scene: Scene = ron::Options::default().from_str(&text).map_err(|e| {
+        let (line, col) = (e.span.start.line, e.span.start.col);
+        let offset = offset_of(&text, line, col);
+        match set_at(offset) {
+            Some(s) => err(None, Some(s), e.code.to_string()),
+            None => err(Some((line, col)), None, e.code.to_string()),
+        }
+    })?;
+
+    if let Err((field, message)) = check(&scene) {
+        let span = find_field(&text, field);
+        let from_set = span.as_ref().and_then(|s| set_at(s.value.start));
+        let at = match (&span, from_set) {
+            (Some(s), None) => Some(line_col(&text, s.value.start)),
+            _ => None,
+        };
+        let message = if span.is_none() {
+            format!("{message} (`{field}` is at its default)")
+        } else {
+            message
+        };
+        return Err(err(at, from_set, message));
+    }
+    Ok(scene)
+}
+
+/// Byte offset of a 1-based line and column.
+fn offset_of(text: &str, line: usize, col: usize) -> usize {
+    let mut off = 0;
+    for (i, l) in text.split_inclusive('\n').enumerate() {
+        if i + 1 == line {
+            return off
+                + l.char_indices()
+                    .nth(col.saturating_sub(1))
+                    .map_or(l.len(), |(b, _)| b);
+        }
+        off += l.len();
+    }
+    text.len()
+}
+
+impl Scene {
+    /// sqrt(g/H), 1/s: converts between seconds and the dimensionless time.
+    pub fn time_rate(&self) -> f64 {
+        (self.gravity / self.column.height).sqrt()
+    }
+
+    /// Smoothing length h, m.
+    pub fn h(&self) -> f64 {
+        self.h_ratio * self.spacing
+    }
+
+    /// The artificial sound speed C, m/s.
+    pub fn sound_speed_mps(&self) -> f64 {
+        match self.sound_speed {
+            SoundSpeed::FromDepth(k) => (k * self.gravity * self.column.height).sqrt(),
+            SoundSpeed::Fixed(c) => c,
+        }
+    }
+
+    /// The largest stable time step, cfl·h/C, s (eq. 22).
+    pub fn max_time_step(&self) -> f64 {
+        self.cfl * self.h() / self.sound_speed_mps()
+    }
+
+    /// End time, s.
+    pub fn end_seconds(&self) -> f64 {
+        self.end.seconds(self.time_rate())
+    }
+
+    /// Number of time steps the run takes.
+    pub fn step_count(&self) -> u64 {
+        (self.end_seconds() / self.time_step - 1e-9).ceil().max(0.0) as u64
+    }
+
+    /// Fluid particles per side of the column.
+    pub fn column_cells(&self) -> (u64, u64) {
+        (
+            (self.column.width / self.spacing).round() as u64,
+            (self.column.height / self.spacing).round() as u64,
+        )
+    }
+
+    /// Particle count estimate (fluid + wall + ghost) used to refuse huge scenes before allocating.
+    pub fn particle_estimate(&self) -> u64 {
+        let (nx, ny) = self.column_cells();
+        let boundary = match self.boundary {
+            Boundary::GhostRows(rows) => {
+                let per_row = (self.tank.length / self.spacing) as u64
+                    + 2 * (self.tank.height / self.spacing) as u64
+                    + 1;
+                (rows as u64 + 1) * (per_row + 2 * rows as u64)
+            }
+            Boundary::NoWalls => 0,
+        };
+        nx.saturating_mul(ny).saturating_add(boundary)
+    }
+}
+
+/// Value checks; returns the offending field path and what was expected.
+fn check(s: &Scene) -> Result<(), (&'static str, String)> {
+    fn positive(field: &'static str, v: f64, unit: &str) -> Result<(), (&'static str, String)> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err((
+                field,
+                format!("`{field}` must be a positive number ({unit}), got {v}"),
+            ))
+        }
+    }
+    if s.name.trim().is_empty() || s.name.contains(['/', '\\']) || s.name.starts_with('.') {
+        return Err((
+            "name",
+            format!(
+                "`name` must be a plain non-empty file name, got {:?}",
+                s.name
+            ),
+        ));
+    }
+    positive("gravity", s.gravity, "m/s²")?;
+    positive("rho0", s.rho0, "kg/m³")?;
+    positive("spacing", s.spacing, "m")?;
+    if !(s.h_ratio.is_finite() && (0.5..=3.0).contains(&s.h_ratio)) {
+        return Err((
+            "h_ratio",
+            format!(
+                "`h_ratio` (h/l0) must be between 0.5 and 3, got {}",
+                s.h_ratio
+            ),
+        ));
+    }
+    if !(s.viscosity.is_finite() && s.viscosity >= 0.0) {
+        return Err((
+            "viscosity",
+            format!("`viscosity` must be ≥ 0 Pa·s, got {}", s.viscosity),
+        ));
+    }
+    match s.sound_speed {
+        SoundSpeed::FromDepth(k) => positive("sound_speed", k, "the factor k in C = sqrt(k·g·H)")?,
+        SoundSpeed::Fixed(c) => positive("sound_speed", c, "m/s")?,
+    }
+    if !(s.gamma.is_finite() && s.gamma >= 1.0 && s.gamma <= 10.0) {
+        return Err((
+            "gamma",
+            format!("`gamma` must be between 1 and 10, got {}", s.gamma),
+        ));
+    }
+    positive("cfl", s.cfl, "Courant number")?;
+    positive("tank.length", s.tank.length, "m")?;
+    positive("tank.height", s.tank.height, "m")?;
+    positive("column.width", s.column.width, "m")?;
+    positive("column.height", s.column.height, "m")?;
+    let (nx, ny) = s.column_cells();
+    if nx == 0 || ny == 0 {
+        return Err((
+            "spacing",
+            format!(
+                "`spacing` {} m is larger than the column ({} m × {} m): no fluid particle fits",
+                s.spacing, s.column.width, s.column.height
+            ),
+        ));
+    }
+    if s.column.width > s.tank.length + 1e-12 {
+        return Err((
+            "column.width",
+            format!(
+                "the column ({} m wide) does not fit in the tank ({} m long)",
+                s.column.width, s.tank.length
+            ),
+        ));
+    }
+    if matches!(s.boundary, Boundary::GhostRows(_)) && s.column.height > s.tank.height + 1e-12 {
+        return Err((
+            "column.height",
+            format!(
+                "the column ({} m high) is taller than the tank walls ({} m)",
+                s.column.height, s.tank.height
+            ),
+        ));
+    }
+    if let Boundary::GhostRows(rows) = s.boundary {
+        let need = (2.0 * s.h_ratio).ceil() as u32;
+        if rows < need || rows > 16 {
+            return Err((
+                "boundary",
+                format!(
+                    "`GhostRows({rows})` must be between {need} (to cover the kernel support 2h = {:.2} l0) and 16",
+                    2.0 * s.h_ratio
+                ),
+            ));
+        }
+    }
+    if let FreeSurfaceChoice::DensityThreshold(b) = s.free_surface
+        && !(b.is_finite() && b > 0.5 && b <= 1.0)
+    {
+        return Err((
+            "free_surface",
+            format!("the free-surface threshold β must be in (0.5, 1], got {b}"),
+        ));
+    }
+    positive("time_step", s.time_step, "s")?;
+    let bound = s.max_time_step();
+    if s.time_step > bound * (1.0 + 1e-12) {
+        return Err((
+            "time_step",
+            format!(
+                "`time_step` {:e} s exceeds the stability bound cfl·h/C = {} × {} m / {:.3} m/s = {:.4e} s (eq. 22): use a smaller time step or a larger `cfl`",
+                s.time_step,
+                s.cfl,
+                s.h(),
+                s.sound_speed_mps(),
+                bound
+            ),
+        ));
+    }
+    if !(s.end.value().is_finite() && s.end.value() > 0.0) {
+        return Err((
+            "end",
+            format!("`end` must be a positive time, got {:?}", s.end),
+        ));
+    }
+    let steps = s.end_seconds() / s.time_step;
+    if steps > 1e10 {
+        return Err((
+            "end",
+            format!("`end` asks for {steps:.3e} time steps; at most 1e10 are allowed"),
+        ));
+    }
+    if let Some(t) = s
+        .snapshots
+        .iter()
+        .find(|t| !(t.value().is_finite() && t.value() >= 0.0))
+    {
+        return Err((
+            "snapshots",
+            format!("snapshot times must be ≥ 0, got {t:?}"),
+        ));
+    }
+    if s.output_every == 0 {
+        return Err((
+            "output_every",
+            "`output_every` must be at least 1 step".to_string(),
+        ));
+    }
+    let n = s.particle_estimate();
+    if n > MAX_PARTICLES {
+        return Err((
+            "spacing",
+            format!(
+                "the scene asks for about {n} particles, which would need about {:.1} GiB; at most {MAX_PARTICLES} are allowed",
+                (n as f64) * BYTES_PER_PARTICLE as f64 / (1u64 << 30) as f64
+            ),
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,379 @@
+//! The SPH schedule: named, chained system sets, the integrator's stage loop, run conditions
+//! that skip what a scene does not need, and the printable plan.
+//!
+//! Like avian's substepping, one time step ([`SphStep`]) runs an exclusive system that runs the
+//! stage schedule ([`SphStage`]) once per integrator stage (twice for the symplectic scheme).
+
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, ScheduleLabel};
+use std::fmt::Write as _;
+
+use crate::kernels::{CubicSpline, Kernel, WendlandC2};
+use crate::resources::{Features, Stage};
+use crate::scene::KernelChoice;
+use crate::systems::health::{Health, check_health};
+use crate::systems::momentum::{Inviscid, PaperLaminar, ViscousTerm};
+use crate::systems::{density, free_surface, ghosts, integrate, momentum, neighbours, writeback};
+
+/// The schedule run once per time step.
+#[derive(ScheduleLabel, Clone, Debug, PartialEq, Eq, Hash)]
+pub struct SphStep;
+
+/// The schedule run once per integrator stage, on the solver arrays.
+#[derive(ScheduleLabel, Clone, Debug, PartialEq, Eq, Hash)]
+pub struct SphStage;
+
+/// The sets of [`SphStep`], in order. `First` and `Last` are for user systems on components.
+#[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum StepSystems {
+    /// User systems before the gather (move a wall, spawn fluid).
+    First,
+    /// Neighbour rebuild: gather components into cell-sorted arrays.
+    Neighbours,
+    /// The integrator's stages, each a run of [`SphStage`].
+    Stages,
+    /// Health checks, then scatter the arrays back to the components.
+    Writeback,
+    /// User systems after the writeback (gauges, output).
+    Last,
+}
+
+/// The sets of [`SphStage`], in order. User solver-level systems go between them.
+#[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum StageSystems {
+    /// Pressure from the EOS and dρ/dt from continuity.
+    Density,
+    /// Ghosts copy density and pressure from their wall particle.
+    Ghosts,
+    /// Free-surface particles get ambient pressure.
+    FreeSurface,
+    /// Accelerations.
+    Momentum,
+    /// Advance the state.
+    Integrate,
+}
+
+/// The time integrator.
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// Symplectic predictor-corrector (two force evaluations per step).
+    #[default]
+    Symplectic,
+}
+
+impl Integrator {
+    /// The stages one step evaluates, in order.
+    pub fn stages(self) -> &'static [Stage] {
+        match self {
+            Integrator::Symplectic => &[Stage::Predictor, Stage::Corrector],
+        }
+    }
+}
+
+/// When a system runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunWhen {
+    /// Every time.
+    Always,
+    /// The scene has walls with ghost rows.
+    Ghosts,
+    /// μ > 0.
+    Viscous,
+    /// μ = 0.
+    Inviscid,
+    /// The free-surface threshold is on.
+    FreeSurface,
+}
+
+impl RunWhen {
+    /// Whether the condition holds for these features.
+    pub fn holds(self, f: &Features) -> bool {
+        match self {
+            RunWhen::Always => true,
+            RunWhen::Ghosts => f.ghosts,
+            RunWhen::Viscous => f.viscosity,
+            RunWhen::Inviscid => !f.viscosity,
+            RunWhen::FreeSurface => f.free_surface,
+        }
+    }
+
+    /// Why a system with this condition does not run.
+    pub fn skip_reason(self) -> &'static str {
+        match self {
+            RunWhen::Always => "",
+            RunWhen::Ghosts => "the scene has no walls (boundary: NoWalls)",
+            RunWhen::Viscous => "μ = 0: no viscous term",
+            RunWhen::Inviscid => "μ > 0: the viscous variant runs instead",
+            RunWhen::FreeSurface => "free_surface: Off",
+        }
+    }
+
+    fn condition(self) -> impl FnMut(Res<Features>) -> bool + Clone {
+        move |f: Res<Features>| self.holds(&f)
+    }
+}
+
+/// One system in the plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanEntry {
+    /// "step" or "stage".
+    pub schedule: &'static str,
+    /// The set's name.
+    pub set: String,
+    /// A readable system name.
+    pub system: String,
+    /// Its run condition.
+    pub when: RunWhen,
+}
+
+/// The ordered list of systems of both schedules, for `--plan` and tests.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct Plan {
+    /// Entries in execution order within each set.
+    pub entries: Vec<PlanEntry>,
+}
+
+impl Plan {
+    /// Adds an entry (user plugins call this for their systems, so `--plan` shows them).
+    pub fn push(
+        &mut self,
+        schedule: &'static str,
+        set: impl std::fmt::Debug,
+        system: impl Into<String>,
+        when: RunWhen,
+    ) {
+        self.entries.push(PlanEntry {
+            schedule,
+            set: format!("{set:?}"),
+            system: system.into(),
+            when,
+        });
+    }
+
+    /// The systems that run for these features, in order.
+    pub fn running(&self, f: &Features) -> Vec<&PlanEntry> {
+        self.entries.iter().filter(|e| e.when.holds(f)).collect()
+    }
+
+    /// A readable plan: every set in order, each system, and for each skipped one why.
+    pub fn render(&self, f: &Features, integrator: Integrator) -> String {
+        let mut s = String::new();
+        let stages: Vec<String> = integrator
+            .stages()
+            .iter()
+            .map(|s| format!("{s:?}").to_lowercase())
+            .collect();
+        let _ = writeln!(s, "SphStep, once per time step:");
+        let step_sets = [
+            StepSystems::First,
+            StepSystems::Neighbours,
+            StepSystems::Stages,
+            StepSystems::Writeback,
+            StepSystems::Last,
+        ];
+        for (i, set) in step_sets.iter().enumerate() {
+            let _ = writeln!(s, "  {}. {set:?}", i + 1);
+            if *set == StepSystems::Stages {
+                let _ = writeln!(
+                    s,
+                    "       run_stages: SphStage × {} ({})",
+                    stages.len(),
+                    stages.join(", ")
+                );
+                let stage_sets = [
+                    StageSystems::Density,
+                    StageSystems::Ghosts,
+                    StageSystems::FreeSurface,
+                    StageSystems::Momentum,
+                    StageSystems::Integrate,
+                ];
+                for (j, ss) in stage_sets.iter().enumerate() {
+                    let _ = writeln!(s, "       {}.{}. {ss:?}", i + 1, j + 1);
+                    self.render_set(&mut s, "stage", &format!("{ss:?}"), f, "            ");
+                }
+            } else {
+                self.render_set(&mut s, "step", &format!("{set:?}"), f, "       ");
+            }
+        }
+        s
+    }
+
+    fn render_set(&self, s: &mut String, schedule: &str, set: &str, f: &Features, indent: &str) {
+        let mut any = false;
+        for e in self
+            .entries
+            .iter()
+            .filter(|e| e.schedule == schedule && e.set == set)
+        {
+            any = true;
+            if e.when.holds(f) {
+                let _ = writeln!(s, "{indent}runs     {}", e.system);
+            } else {
+                let _ = writeln!(s, "{indent}skipped  {}: {}", e.system, e.when.skip_reason());
+            }
+        }
+        if !any {
+            let _ = writeln!(s, "{indent}(empty: for user systems)");
+        }
+    }
+}
+
+/// The physics choices that select monomorphised systems.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PhysicsChoice {
+    /// Smoothing kernel.
+    pub kernel: KernelChoice,
+    /// Time integrator.
+    pub integrator: Integrator,
+}
+
+/// Runs [`SphStage`] once per stage of the integrator.
+pub fn run_stages(world: &mut World) {
+    let integrator = *world.resource::<Integrator>();
+    for &stage in integrator.stages() {
+        *world.resource_mut::<Stage>() = stage;
+        world.run_schedule(SphStage);
+    }
+}
+
+fn no_failure(h: Res<Health>) -> bool {
+    h.failure.is_none()
+}
+
+fn strict(schedule: &mut Schedule) {
+    schedule.set_build_settings(ScheduleBuildSettings {
+        ambiguity_detection: LogLevel::Error,
+        ..Default::default()
+    });
+    schedule.set_executor(bevy_ecs::schedule::SingleThreadedExecutor::new());
+}
+
+/// Builds both schedules and inserts them and the plan into the world.
+pub fn install(world: &mut World, choice: PhysicsChoice) {
+    let mut plan = Plan::default();
+    let mut step = Schedule::new(SphStep);
+    strict(&mut step);
+    step.configure_sets(
+        (
+            StepSystems::First,
+            StepSystems::Neighbours,
+            StepSystems::Stages,
+            StepSystems::Writeback,
+            StepSystems::Last,
+        )
+            .chain(),
+    );
+    step.add_systems(neighbours::rebuild_neighbours.in_set(StepSystems::Neighbours));
+    plan.push(
+        "step",
+        StepSystems::Neighbours,
+        "rebuild_neighbours (gather into cell-sorted arrays, cell = 2h)",
+        RunWhen::Always,
+    );
+    step.add_systems(run_stages.in_set(StepSystems::Stages).run_if(no_failure));
+    step.add_systems(
+        (check_health, writeback::writeback)
+            .chain()
+            .in_set(StepSystems::Writeback)
+            .run_if(no_failure),
+    );
+    plan.push(
+        "step",
+        StepSystems::Writeback,
+        "check_health",
+        RunWhen::Always,
+    );
+    plan.push("step", StepSystems::Writeback, "writeback", RunWhen::Always);
+
+    let mut stage = Schedule::new(SphStage);
+    strict(&mut stage);
+    stage.configure_sets(
+        (
+            StageSystems::Density,
+            StageSystems::Ghosts,
+            StageSystems::FreeSurface,
+            StageSystems::Momentum,
+            StageSystems::Integrate,
+        )
+            .chain(),
+    );
+    match choice.kernel {
+        KernelChoice::CubicSpline => add_stage_systems::<CubicSpline>(&mut stage, &mut plan),
+        KernelChoice::WendlandC2 => add_stage_systems::<WendlandC2>(&mut stage, &mut plan),
+    }
+    match choice.integrator {
+        Integrator::Symplectic => {
+            stage.add_systems(integrate::symplectic.in_set(StageSystems::Integrate));
+            plan.push(
+                "stage",
+                StageSystems::Integrate,
+                "symplectic (predictor-corrector)",
+                RunWhen::Always,
+            );
+        }
+    }
+    world.insert_resource(choice.integrator);
+    world.insert_resource(plan);
+    world.add_schedule(step);
+    world.add_schedule(stage);
+}
+
+fn add_stage_systems<K: Kernel>(stage: &mut Schedule, plan: &mut Plan) {
+    stage.add_systems(density::density::<K>.in_set(StageSystems::Density));
+    plan.push(
+        "stage",
+        StageSystems::Density,
+        format!("density<{}> (Tait EOS, continuity eq. 10)", K::NAME),
+        RunWhen::Always,
+    );
+    stage.add_systems(
+        ghosts::mirror_ghosts
+            .in_set(StageSystems::Ghosts)
+            .run_if(RunWhen::Ghosts.condition()),
+    );
+    plan.push(
+        "stage",
+        StageSystems::Ghosts,
+        "mirror_ghosts",
+        RunWhen::Ghosts,
+    );
+    stage.add_systems(
+        free_surface::detect_free_surface
+            .in_set(StageSystems::FreeSurface)
+            .run_if(RunWhen::FreeSurface.condition()),
+    );
+    plan.push(
+        "stage",
+        StageSystems::FreeSurface,
+        "detect_free_surface (ρ < β ρ0 → p = 0)",
+        RunWhen::FreeSurface,
+    );
+    stage.add_systems(
+        (
+            momentum::momentum::<K, Inviscid>.run_if(RunWhen::Inviscid.condition()),
+            momentum::momentum::<K, PaperLaminar>.run_if(RunWhen::Viscous.condition()),
+        )
+            .chain()
+            .in_set(StageSystems::Momentum),
+    );
+    plan.push(
+        "stage",
+        StageSystems::Momentum,
+        format!(
+            "momentum<{}, {}> (pressure + gravity)",
+            K::NAME,
+            Inviscid::NAME
+        ),
+        RunWhen::Inviscid,
+    );
+    plan.push(
+        "stage",
+        StageSystems::Momentum,
+        format!(
+            "momentum<{}, {}> (pressure + viscosity + gravity)",
+            K::NAME,
+            PaperLaminar::NAME
+        ),
+        RunWhen::Viscous,
+    );
+}

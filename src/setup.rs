@@ -1,0 +1,195 @@
+//! Builds the particle world from a scene: the fluid lattice with its hydrostatic start (18),
+//! wall particles and their ghost rows, one mass for all (17), and the resources.
+
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+use std::collections::HashMap;
+
+use crate::components::*;
+use crate::eos::Tait;
+use crate::kernels::{CubicSpline, Kernel, WendlandC2};
+use crate::resources::{Features, SimClock, SimParams, Stage};
+use crate::scene::{Boundary, FreeSurfaceChoice, KernelChoice, Scene};
+use crate::schedule::{Integrator, PhysicsChoice};
+use crate::solver_arrays::SolverArrays;
+use crate::systems::health::Health;
+use crate::systems::neighbours::GatherScratch;
+
+/// Particle counts and the particle mass, as built.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct SetupInfo {
+    /// Fluid particles.
+    pub fluid: usize,
+    /// Wall particles.
+    pub wall: usize,
+    /// Ghost particles.
+    pub ghost: usize,
+    /// Mass of every particle, kg/m (eq. 17).
+    pub mass: f64,
+}
+
+impl SetupInfo {
+    /// All particles.
+    pub fn total(&self) -> usize {
+        self.fluid + self.wall + self.ghost
+    }
+}
+
+/// The parameters a scene resolves to.
+pub fn params_from_scene(s: &Scene) -> SimParams {
+    let c = s.sound_speed_mps();
+    let eos = Tait::new(s.rho0, c, s.gamma);
+    let l0 = s.spacing;
+    let margin = match s.boundary {
+        Boundary::GhostRows(rows) => rows as f64 * l0,
+        Boundary::NoWalls => 1e3 * s.tank.length.max(s.tank.height),
+    };
+    let domain = (
+        DVec2::new(-margin, -margin),
+        DVec2::new(
+            s.tank.length + margin,
+            10.0 * s.tank.height.max(s.column.height) + margin,
+        ),
+    );
+    SimParams {
+        rho0: s.rho0,
+        gravity: DVec2::new(0.0, -s.gravity),
+        spacing: l0,
+        h: s.h(),
+        sound_speed: c,
+        gamma: s.gamma,
+        tait_b: eos.b,
+        viscosity: s.viscosity,
+        beta: match s.free_surface {
+            FreeSurfaceChoice::DensityThreshold(b) => b,
+            FreeSurfaceChoice::Off => 0.0,
+        },
+        dt: s.time_step,
+        depth: s.column.height,
+        domain,
+    }
+}
+
+/// M = ρ0 / Σ_b W_ab at a particle of the initial square lattice (eq. 17).
+pub fn lattice_mass<K: Kernel>(rho0: f64, l0: f64, h: f64) -> f64 {
+    let k = K::new(h);
+    let n = (k.support() / l0).ceil() as i32 + 1;
+    let mut sum = 0.0;
+    for i in -n..=n {
+        for j in -n..=n {
+            sum += k.w(DVec2::new(i as f64 * l0, j as f64 * l0).length());
+        }
+    }
+    rho0 / sum
+}
+
+/// Spawns all particles and inserts every resource a run needs, schedules included.
+pub fn build_world(s: &Scene) -> World {
+    let mut world = World::new();
+    let params = params_from_scene(s);
+    let info = spawn_particles(&mut world, s, &params);
+    world.insert_resource(Features {
+        ghosts: info.ghost > 0,
+        viscosity: s.viscosity > 0.0,
+        free_surface: matches!(s.free_surface, FreeSurfaceChoice::DensityThreshold(_)),
+    });
+    world.insert_resource(info);
+    world.insert_resource(params);
+    world.insert_resource(SimClock::default());
+    world.insert_resource(Stage::default());
+    world.insert_resource(SolverArrays::default());
+    world.insert_resource(GatherScratch::default());
+    world.insert_resource(Health::default());
+    crate::schedule::install(
+        &mut world,
+        PhysicsChoice {
+            kernel: s.kernel,
+            integrator: Integrator::Symplectic,
+        },
+    );
+    world
+}
+
+/// Spawns fluid, wall and ghost particles; returns the counts.
+pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams) -> SetupInfo {
+    let l0 = s.spacing;
+    let mass = match s.kernel {
+        KernelChoice::CubicSpline => lattice_mass::<CubicSpline>(s.rho0, l0, params.h),
+        KernelChoice::WendlandC2 => lattice_mass::<WendlandC2>(s.rho0, l0, params.h),
+    };
+    let eos = Tait {
+        rho0: s.rho0,
+        b: params.tait_b,
+        gamma: s.gamma,
+    };
+    let (g, depth) = (s.gravity, s.column.height);
+    // Hydrostatic start (18) below the column; still water elsewhere.
+    let state = |x: DVec2| {
+        let under_column = x.x <= s.column.width + 1e-9 * l0 && x.y <= depth;
+        let rho = if under_column {
+            eos.hydrostatic_density(depth - x.y, g)
+        } else {
+            s.rho0
+        };
+        (Density(rho), Pressure(eos.pressure(rho)))
+    };
+
+    let (nx, ny) = s.column_cells();
+    let mut fluid = Vec::with_capacity((nx * ny) as usize);
+    for j in 0..ny {
+        for i in 0..nx {
+            let x = DVec2::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0);
+            let (rho, p) = state(x);
+            fluid.push((Kind::Fluid, Position(x), rho, p, Mass(mass)));
+        }
+    }
+    let n_fluid = fluid.len();
+    world.spawn_batch(fluid);
+
+    let Boundary::GhostRows(rows) = s.boundary else {
+        return SetupInfo {
+            fluid: n_fluid,
+            wall: 0,
+            ghost: 0,
+            mass,
+        };
+    };
+    // Wall particles on the lattice i·l0, j·l0: floor j = 0, left wall i = 0, right wall i = nl.
+    let nl = (s.tank.length / l0).round() as i64;
+    let nh = (s.tank.height / l0).round() as i64;
+    let mut wall_at: HashMap<(i64, i64), Entity> = HashMap::new();
+    let mut wall_cells = Vec::new();
+    wall_cells.extend((0..=nl).map(|i| (i, 0)));
+    wall_cells.extend((1..=nh).flat_map(|j| [(0, j), (nl, j)]));
+    for (i, j) in wall_cells {
+        let x = DVec2::new(i as f64 * l0, j as f64 * l0);
+        let (rho, p) = state(x);
+        let e = world
+            .spawn((Kind::Wall, Position(x), rho, p, Mass(mass)))
+            .id();
+        wall_at.insert((i, j), e);
+    }
+    // Ghost rows behind the walls. A ghost mirrors the wall particle at its position clamped onto
+    // the tank outline: straight along the wall normal, and the corner particle for the blocks
+    // below the corners (a diagonal normal).
+    let r = rows as i64;
+    let mut ghost_cells = Vec::new();
+    ghost_cells.extend((-r..=nl + r).flat_map(|i| (1..=r).map(move |k| (i, -k))));
+    ghost_cells.extend((0..=nh).flat_map(|j| (1..=r).flat_map(move |k| [(-k, j), (nl + k, j)])));
+    let mut ghosts = Vec::with_capacity(ghost_cells.len());
+    for (i, j) in ghost_cells {
+        let src = (i.clamp(0, nl), j.clamp(0, nh));
+        let wall = wall_at[&src];
+        let x = DVec2::new(i as f64 * l0, j as f64 * l0);
+        let (rho, p) = state(DVec2::new(src.0 as f64 * l0, src.1 as f64 * l0));
+        ghosts.push((Kind::Ghost, Position(x), rho, p, Mass(mass), GhostOf(wall)));
+    }
+    let n_ghost = ghosts.len();
+    world.spawn_batch(ghosts);
+    SetupInfo {
+        fluid: n_fluid,
+        wall: wall_at.len(),
+        ghost: n_ghost,
+        mass,
+    }
+}

@@ -1,0 +1,87 @@
+//! A running simulation: the world with its schedules, stepped by the driver or by tests.
+
+use bevy_ecs::prelude::*;
+
+use crate::components::*;
+use crate::output::Snapshot;
+use crate::resources::{Features, SimClock, SimParams};
+use crate::scene::Scene;
+use crate::schedule::{Integrator, Plan, SphStep};
+use crate::setup::{SetupInfo, build_world};
+use crate::systems::health::{Failure, Health};
+
+/// A world built from a scene, ready to step.
+pub struct Simulation {
+    /// The ECS world: particles, resources, schedules.
+    pub world: World,
+}
+
+impl Simulation {
+    /// Builds the world for a checked scene.
+    pub fn new(scene: &Scene) -> Self {
+        Simulation {
+            world: build_world(scene),
+        }
+    }
+
+    /// Advances one time step; returns the failure if a health check stopped the run.
+    pub fn step(&mut self) -> Result<(), Failure> {
+        self.world.run_schedule(SphStep);
+        match &self.world.resource::<Health>().failure {
+            Some(f) => Err(f.clone()),
+            None => Ok(()),
+        }
+    }
+
+    /// Time and step count.
+    pub fn clock(&self) -> SimClock {
+        *self.world.resource::<SimClock>()
+    }
+
+    /// The run's parameters.
+    pub fn params(&self) -> &SimParams {
+        self.world.resource::<SimParams>()
+    }
+
+    /// Particle counts and mass.
+    pub fn info(&self) -> SetupInfo {
+        *self.world.resource::<SetupInfo>()
+    }
+
+    /// The printable schedule plan.
+    pub fn plan(&self) -> String {
+        let f = *self.world.resource::<Features>();
+        let i = *self.world.resource::<Integrator>();
+        self.world.resource::<Plan>().render(&f, i)
+    }
+
+    /// Copies the components into a snapshot (fluid first, then walls, then ghosts).
+    pub fn snapshot(&mut self) -> Snapshot {
+        let clock = self.clock();
+        let tn = self.params().tn(clock.time);
+        let mut snap = Snapshot {
+            time: clock.time,
+            tn,
+            ..Default::default()
+        };
+        let mut q = self.world.query::<(
+            &Kind,
+            &Position,
+            &Velocity,
+            &Density,
+            &Pressure,
+            &FreeSurface,
+        )>();
+        let mut rows: Vec<_> = q.iter(&self.world).collect();
+        rows.sort_by_key(|r| r.0.code());
+        for (k, x, v, rho, p, fs) in rows {
+            snap.kind.push(*k);
+            snap.position.push(x.0);
+            snap.velocity.push(v.0);
+            snap.density.push(rho.0);
+            snap.pressure.push(p.0);
+            snap.free_surface.push(fs.0);
+        }
+        snap
+    }
+}

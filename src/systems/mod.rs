@@ -1,0 +1,10 @@
+//! The systems of the SPH step, one file per stage.
+
+pub mod density;
+pub mod free_surface;
+pub mod ghosts;
+pub mod health;
+pub mod integrate;
+pub mod momentum;
+pub mod neighbours;
+pub mod writeback;

@@ -1,0 +1,136 @@
+//! Momentum, eq. (11): pressure gradient, the laminar viscous term, gravity.
+
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+use rayon::prelude::*;
+
+use crate::components::Kind;
+use crate::kernels::Kernel;
+use crate::resources::SimParams;
+use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+
+/// A viscous pair term, resolved per scene into the momentum loop at compile time.
+pub trait ViscousTerm: Copy + Send + Sync + 'static {
+    /// Name shown in the plan.
+    const NAME: &'static str;
+    /// Builds the term from the run's parameters.
+    fn new(params: &SimParams) -> Self;
+    /// Contribution of b to du_a/dt; `fluid_b` is 1 for a fluid neighbour, 0 for a wall or ghost.
+    fn pair(
+        &self,
+        m_b: f64,
+        rho_a: f64,
+        rho_b: f64,
+        uab: DVec2,
+        rab: DVec2,
+        r: f64,
+        grad: DVec2,
+        fluid_b: f64,
+    ) -> DVec2;
+}
+
+/// No viscous term (μ = 0).
+#[derive(Clone, Copy, Debug)]
+pub struct Inviscid;
+
+impl ViscousTerm for Inviscid {
+    const NAME: &'static str = "inviscid";
+    fn new(_: &SimParams) -> Self {
+        Inviscid
+    }
+    #[inline(always)]
+    fn pair(&self, _: f64, _: f64, _: f64, _: DVec2, _: DVec2, _: f64, _: DVec2, _: f64) -> DVec2 {
+        DVec2::ZERO
+    }
+}
+
+/// The paper's laminar term: m_b (μ_a+μ_b)/(ρ_a+ρ_b)² · u_ab (r_ab·∇W)/(|r_ab|² + 0.01h²).
+/// The 0.01h² guard is not in the paper (it has none against r → 0). Fluid neighbours only: the
+/// paper's walls are slip walls, so they exert no shear.
+#[derive(Clone, Copy, Debug)]
+pub struct PaperLaminar {
+    two_mu: f64,
+    eta2: f64,
+}
+
+impl ViscousTerm for PaperLaminar {
+    const NAME: &'static str = "laminar (paper eq. 11)";
+    fn new(p: &SimParams) -> Self {
+        PaperLaminar {
+            two_mu: 2.0 * p.viscosity,
+            eta2: 0.01 * p.h * p.h,
+        }
+    }
+    #[inline(always)]
+    fn pair(
+        &self,
+        m_b: f64,
+        rho_a: f64,
+        rho_b: f64,
+        uab: DVec2,
+        rab: DVec2,
+        r: f64,
+        grad: DVec2,
+        fluid_b: f64,
+    ) -> DVec2 {
+        let s = rho_a + rho_b;
+        uab * (fluid_b * m_b * self.two_mu / (s * s) * rab.dot(grad) / (r * r + self.eta2))
+    }
+}
+
+/// du_a/dt for one fluid particle.
+#[inline(always)]
+pub fn acceleration<K: Kernel, V: ViscousTerm>(
+    a: &SolverArrays,
+    kernel: &K,
+    visc: &V,
+    gravity: DVec2,
+    i: usize,
+) -> DVec2 {
+    let (rho_a, ua) = (a.rho[i], a.vel[i]);
+    let pa = a.p[i] / (rho_a * rho_a);
+    let mut acc = DVec2::ZERO;
+    a.for_each_neighbour(i, kernel.support(), |b, rab, r| {
+        let grad = kernel.grad(rab, r);
+        let (rho_b, m_b) = (a.rho[b], a.mass[b]);
+        acc -= grad * (m_b * (pa + a.p[b] / (rho_b * rho_b)));
+        acc += visc.pair(
+            m_b,
+            rho_a,
+            rho_b,
+            ua - a.vel[b],
+            rab,
+            r,
+            grad,
+            a.fluid_mask[b],
+        );
+    });
+    acc + gravity
+}
+
+/// Sets the acceleration of every fluid particle (walls and ghosts do not move).
+pub fn momentum_stage<K: Kernel, V: ViscousTerm>(arrays: &mut SolverArrays, params: &SimParams) {
+    let kernel = K::new(params.h);
+    let visc = V::new(params);
+    let mut acc = std::mem::take(&mut arrays.acc);
+    let a = &*arrays;
+    acc.par_iter_mut()
+        .enumerate()
+        .with_min_len(PAR_MIN_LEN)
+        .for_each(|(i, out)| {
+            *out = if a.kind[i] == Kind::Fluid {
+                acceleration(a, &kernel, &visc, params.gravity, i)
+            } else {
+                DVec2::ZERO
+            };
+        });
+    arrays.acc = acc;
+}
+
+/// System: the momentum stage with kernel `K` and viscous term `V`.
+pub fn momentum<K: Kernel, V: ViscousTerm>(
+    mut arrays: ResMut<SolverArrays>,
+    params: Res<SimParams>,
+) {
+    momentum_stage::<K, V>(&mut arrays, &params);
+}
