@@ -23,3 +23,4 @@ pub mod setup;
 pub mod simulation;
 pub mod solver_arrays;
 pub mod systems;
+pub mod testing;

@@ -275,10 +275,11 @@ pub fn parse(text: &str, path: &Path, sets: &[String]) -> Result<Scene, SceneErr
         patched.retain(|(p, _, _)| *p != path);
         patched.push((path, s.clone(), range));
     }
+    // RON may place an error just before the value it rejects: allow a little slack.
     let set_at = |offset: usize| {
         patched
             .iter()
-            .find(|(_, _, r)| r.start <= offset && offset <= r.end)
+            .find(|(_, _, r)| r.start.saturating_sub(2) <= offset && offset <= r.end + 1)
             .map(|(_, s, _)| s)
     };
 

@@ -377,3 +377,17 @@ fn add_stage_systems<K: Kernel>(stage: &mut Schedule, plan: &mut Plan) {
         RunWhen::Viscous,
     );
 }
+
+/// The systems of a schedule in the order they execute, by short name; builds the schedule,
+/// so an ambiguity between two unordered systems is returned as an error here.
+pub fn system_order(world: &mut World, label: impl ScheduleLabel) -> Result<Vec<String>, String> {
+    world.schedule_scope(label, |world, schedule| {
+        if let Err(e) = schedule.initialize(world) {
+            return Err(e.to_string(schedule.graph(), world));
+        }
+        let systems = schedule.systems().map_err(|e| e.to_string())?;
+        Ok(systems
+            .map(|(_, s)| s.name().shortname().to_string())
+            .collect())
+    })
+}

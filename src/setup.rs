@@ -88,11 +88,25 @@ pub fn build_world(s: &Scene) -> World {
     let mut world = World::new();
     let params = params_from_scene(s);
     let info = spawn_particles(&mut world, s, &params);
-    world.insert_resource(Features {
+    let features = Features {
         ghosts: info.ghost > 0,
         viscosity: s.viscosity > 0.0,
         free_surface: matches!(s.free_surface, FreeSurfaceChoice::DensityThreshold(_)),
-    });
+    };
+    insert_resources(&mut world, s, params, features, info);
+    world
+}
+
+/// Inserts the resources and schedules for a scene into a world whose particles are spawned
+/// separately (by [`spawn_particles`], or by hand in a test).
+pub fn insert_resources(
+    world: &mut World,
+    s: &Scene,
+    params: SimParams,
+    features: Features,
+    info: SetupInfo,
+) {
+    world.insert_resource(features);
     world.insert_resource(info);
     world.insert_resource(params);
     world.insert_resource(SimClock::default());
@@ -101,22 +115,26 @@ pub fn build_world(s: &Scene) -> World {
     world.insert_resource(GatherScratch::default());
     world.insert_resource(Health::default());
     crate::schedule::install(
-        &mut world,
+        world,
         PhysicsChoice {
             kernel: s.kernel,
             integrator: Integrator::Symplectic,
         },
     );
-    world
+}
+
+/// The particle mass of eq. (17) for a scene's kernel and spacing.
+pub fn scene_mass(s: &Scene) -> f64 {
+    match s.kernel {
+        KernelChoice::CubicSpline => lattice_mass::<CubicSpline>(s.rho0, s.spacing, s.h()),
+        KernelChoice::WendlandC2 => lattice_mass::<WendlandC2>(s.rho0, s.spacing, s.h()),
+    }
 }
 
 /// Spawns fluid, wall and ghost particles; returns the counts.
 pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams) -> SetupInfo {
     let l0 = s.spacing;
-    let mass = match s.kernel {
-        KernelChoice::CubicSpline => lattice_mass::<CubicSpline>(s.rho0, l0, params.h),
-        KernelChoice::WendlandC2 => lattice_mass::<WendlandC2>(s.rho0, l0, params.h),
-    };
+    let mass = scene_mass(s);
     let eos = Tait {
         rho0: s.rho0,
         b: params.tait_b,

@@ -11,7 +11,9 @@ use glam::DVec2;
 use image::ImageEncoder;
 use image::codecs::png::PngEncoder;
 use plotters::coord::Shift;
+use plotters::coord::combinators::WithKeyPoints;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -44,7 +46,9 @@ const PLOT_H_RANGE: (u32, u32) = (200, 1500);
 /// Height of an x–y figure, px.
 const XY_HEIGHT: u32 = 800;
 
+/// Colour of wall particles.
 const WALL: RGBColor = RGBColor(70, 70, 70);
+/// Colour of ghost particles.
 const GHOST: RGBColor = RGBColor(190, 190, 190);
 /// Series colours of x–y plots (the "tab10" qualitative palette).
 const PALETTE: [RGBColor; 10] = [
@@ -77,7 +81,7 @@ pub enum PlotError {
     Io(#[from] io::Error),
 }
 
-// Plotters' errors borrow the backend type; keep only their message.
+// Plotters' errors are generic over the backend's error type; keep only their message.
 impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotError {
     fn from(e: DrawingAreaErrorKind<E>) -> Self {
         PlotError::Draw(e.to_string())
@@ -249,6 +253,8 @@ pub fn plot_snapshot(
             .disable_mesh()
             .x_desc("x (m)")
             .y_desc("y (m)")
+            .x_label_formatter(&linear_label)
+            .y_label_formatter(&linear_label)
             .label_style((FAMILY, 18))
             .axis_desc_style((FAMILY, 20))
             .draw()?;
@@ -323,6 +329,7 @@ fn draw_colour_bar(
         .disable_mesh()
         .disable_x_axis()
         .y_labels(6)
+        .y_label_formatter(&linear_label)
         .label_style((FAMILY, 16))
         .draw()?;
     const BANDS: usize = 128;
@@ -381,11 +388,61 @@ pub fn plot_xy(
         let (x, y) = (xs.0..xs.1, ys.0..ys.1);
         match (log_x, log_y) {
             (false, false) => draw_xy(root, &frame, x, y, series, &data),
-            (true, false) => draw_xy(root, &frame, x.log_scale(), y, series, &data),
-            (false, true) => draw_xy(root, &frame, x, y.log_scale(), series, &data),
-            (true, true) => draw_xy(root, &frame, x.log_scale(), y.log_scale(), series, &data),
+            (true, false) => draw_xy(root, &frame, log_axis(xs), y, series, &data),
+            (false, true) => draw_xy(root, &frame, x, log_axis(ys), series, &data),
+            (true, true) => draw_xy(root, &frame, log_axis(xs), log_axis(ys), series, &data),
         }
     })
+}
+
+/// A log axis over `lo..hi` with our own ticks: plotters' own ones skip everything below the
+/// first power of ten in range and can repeat a label.
+fn log_axis((lo, hi): (f64, f64)) -> WithKeyPoints<LogCoord<f64>> {
+    let (bold, light) = log_ticks(lo, hi);
+    (lo..hi)
+        .log_scale()
+        .with_key_points(bold)
+        .with_light_points(light)
+}
+
+/// Labelled and grid-only ticks of a log axis over `lo..hi` (0 < lo < hi).
+fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    // m·10^k parsed from decimal text, so the tick is the exact nearest f64 of a round number.
+    let tick = |m: u32, k: i32| format!("{m}e{k}").parse::<f64>().unwrap_or(f64::NAN);
+    let in_range = |v: &f64| (lo..=hi).contains(v);
+    let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let decades = (hi / lo).log10();
+    let mantissas: &[u32] = match decades {
+        d if d < 0.7 => &[1, 2, 3, 4, 5, 6, 7, 8, 9],
+        d if d < 1.5 => &[1, 2, 3, 5],
+        d if d < 3.0 => &[1, 2, 5],
+        _ => &[1],
+    };
+    // Beyond about eight decades, label every n-th power of ten only.
+    let every = ((decades / 8.0).ceil() as i32).max(1);
+    let mut bold: Vec<f64> = (k0..=k1)
+        .filter(|k| k.rem_euclid(every) == 0)
+        .flat_map(|k| mantissas.iter().map(move |&m| tick(m, k)))
+        .filter(in_range)
+        .collect();
+    if bold.len() < 2 {
+        // A narrow range inside one decade: evenly spaced in log, rounded to two digits.
+        bold = (0..5)
+            .map(|i| lo * (hi / lo).powf(f64::from(i) / 4.0))
+            .map(|v| format!("{v:.1e}").parse().unwrap_or(v))
+            .filter(in_range)
+            .collect();
+        bold.dedup();
+    }
+    let light = if decades <= 8.0 {
+        (k0..=k1)
+            .flat_map(|k| (1..10).map(move |m| tick(m, k)))
+            .filter(in_range)
+            .collect()
+    } else {
+        bold.clone()
+    };
+    (bold, light)
 }
 
 /// The body of [`plot_xy`] for given axis types; `data` holds the usable points of `series`.
@@ -417,13 +474,17 @@ where
         .light_line_style(RGBColor(235, 235, 235))
         .bold_line_style(RGBColor(200, 200, 200));
     // Log axes' default labels print raw f64 (e.g. 0.30000000000000004).
-    if frame.log_x {
-        mesh.x_label_formatter(&tick_label);
-    }
-    if frame.log_y {
-        mesh.y_label_formatter(&tick_label);
-    }
-    mesh.draw()?;
+    mesh.x_label_formatter(if frame.log_x {
+        &tick_label
+    } else {
+        &linear_label
+    })
+    .y_label_formatter(if frame.log_y {
+        &tick_label
+    } else {
+        &linear_label
+    })
+    .draw()?;
 
     for (i, (s, points)) in series.iter().zip(data).enumerate() {
         let colour = PALETTE[i % PALETTE.len()];
@@ -480,6 +541,12 @@ fn pad_range(lo: f64, hi: f64) -> (f64, f64) {
         let d = 0.05 * (hi - lo);
         (lo - d, hi + d)
     }
+}
+
+/// A linear-axis tick label: plotters' own, without a trailing ".0" on whole numbers.
+fn linear_label(v: &f64) -> String {
+    let s = RangedCoordf64::format(v);
+    s.strip_suffix(".0").map(str::to_owned).unwrap_or(s)
 }
 
 /// A short tick label: three significant digits, scientific notation outside 1e-3..1e5.
@@ -713,6 +780,29 @@ mod tests {
         assert!(lo < 0.0 && hi > 0.0);
         let (lo, hi) = axis_range([1e-3, 1e3].into_iter(), true);
         assert!(lo < 1e-3 && lo > 0.0 && hi > 1e3);
+    }
+
+    #[test]
+    fn log_ticks_are_round_and_cover_the_range() {
+        let (bold, light) = log_ticks(0.018, 0.33);
+        assert_eq!(bold, [0.02, 0.03, 0.05, 0.1, 0.2, 0.3]);
+        assert!(light.contains(&0.04) && light.contains(&0.09));
+        let (bold, _) = log_ticks(0.8, 45.0);
+        assert_eq!(bold, [1.0, 2.0, 5.0, 10.0, 20.0]);
+        let (bold, light) = log_ticks(1e-20, 1e20);
+        assert!(bold.len() >= 2 && bold.len() <= 12, "{bold:?}");
+        assert_eq!(bold, light);
+        let (bold, _) = log_ticks(2.1, 2.9);
+        assert!(
+            bold.len() >= 2 && bold.windows(2).all(|w| w[0] < w[1]),
+            "{bold:?}"
+        );
+    }
+
+    #[test]
+    fn linear_labels_drop_trailing_zero() {
+        assert_eq!(linear_label(&5000.0), "5000");
+        assert_eq!(linear_label(&0.25), "0.25");
     }
 
     #[test]

@@ -1,0 +1,124 @@
+//! Helpers for unit-testing systems on a tiny world: build one from a scene snippet or from a
+//! few hand-placed particles, run one system or one step, read components back.
+//!
+//! ```
+//! use sph_ecs::testing::TinyWorld;
+//! use sph_ecs::components::{Kind, Density};
+//! let mut w = TinyWorld::empty(&TinyWorld::scene(&[]));
+//! let e = w.spawn(Kind::Fluid, glam::DVec2::ZERO, glam::DVec2::ZERO, 985.0);
+//! w.gather();
+//! w.run(sph_ecs::systems::free_surface::detect_free_surface);
+//! w.writeback();
+//! assert!(w.get::<sph_ecs::components::FreeSurface>(e).0);
+//! ```
+
+use bevy_ecs::prelude::*;
+use bevy_ecs::system::RunSystemOnce;
+use glam::DVec2;
+use std::path::Path;
+
+use crate::components::*;
+use crate::resources::Features;
+use crate::scene::{self, Scene};
+use crate::setup::{SetupInfo, build_world, insert_resources, params_from_scene, scene_mass};
+use crate::simulation::Simulation;
+
+/// A small scene whose fields can be overridden by a snippet of `field: value,` lines.
+const BASE: &str = r#"Scene(
+    name: "tiny",
+    spacing: 0.01,
+    viscosity: 1e-3,
+    time_step: 1e-4,
+    end: Seconds(0.01),
+    tank: (length: 0.1, height: 0.1),
+    column: (width: 0.04, height: 0.04),
+)"#;
+
+/// A world for tests, with the resources and schedules of a scene.
+pub struct TinyWorld {
+    /// The world.
+    pub world: World,
+}
+
+impl TinyWorld {
+    /// A checked scene: a 0.04 m column in a 0.1 m tank at l0 = 0.01 m, changed by `sets`
+    /// written as on the command line (`"viscosity=0.0"`, `"end=Tn(0.5)"`).
+    pub fn scene(sets: &[&str]) -> Scene {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        scene::parse(BASE, Path::new("tiny.ron"), &sets)
+            .unwrap_or_else(|e| panic!("bad test scene: {e}"))
+    }
+
+    /// The full world of a scene: particles, resources, schedules.
+    pub fn from_scene(s: &Scene) -> Self {
+        TinyWorld {
+            world: build_world(s),
+        }
+    }
+
+    /// A world with a scene's resources and schedules but no particles; spawn them by hand.
+    /// Every optional feature is on, as for a scene with walls, viscosity and a free surface.
+    pub fn empty(s: &Scene) -> Self {
+        let mut world = World::new();
+        let params = params_from_scene(s);
+        let info = SetupInfo {
+            fluid: 0,
+            wall: 0,
+            ghost: 0,
+            mass: scene_mass(s),
+        };
+        let features = Features {
+            ghosts: true,
+            viscosity: s.viscosity > 0.0,
+            free_surface: true,
+        };
+        insert_resources(&mut world, s, params, features, info);
+        TinyWorld { world }
+    }
+
+    /// Spawns a particle with the scene's mass and the EOS pressure of its density left at 0
+    /// (the density stage computes it).
+    pub fn spawn(&mut self, kind: Kind, pos: DVec2, vel: DVec2, rho: f64) -> Entity {
+        let mass = self.world.resource::<SetupInfo>().mass;
+        self.world
+            .spawn((kind, Position(pos), Velocity(vel), Density(rho), Mass(mass)))
+            .id()
+    }
+
+    /// Spawns a ghost that mirrors `wall`.
+    pub fn spawn_ghost(&mut self, pos: DVec2, rho: f64, wall: Entity) -> Entity {
+        let e = self.spawn(Kind::Ghost, pos, DVec2::ZERO, rho);
+        self.world.entity_mut(e).insert(GhostOf(wall));
+        e
+    }
+
+    /// Runs one system once.
+    pub fn run<M>(&mut self, system: impl IntoSystem<(), (), M>) {
+        self.world.run_system_once(system).expect("system ran");
+    }
+
+    /// Runs the neighbour rebuild (gather into the solver arrays).
+    pub fn gather(&mut self) {
+        self.run(crate::systems::neighbours::rebuild_neighbours);
+    }
+
+    /// Runs the writeback (solver arrays into components).
+    pub fn writeback(&mut self) {
+        self.run(crate::systems::writeback::writeback);
+    }
+
+    /// Runs one whole time step through the real schedule.
+    pub fn step(&mut self) {
+        self.world.run_schedule(crate::schedule::SphStep);
+    }
+
+    /// A component of an entity.
+    pub fn get<C: Component + Copy>(&self, e: Entity) -> C {
+        *self.world.get::<C>(e).expect("entity has the component")
+    }
+
+    /// Turns into a [`Simulation`].
+    pub fn into_simulation(self) -> Simulation {
+        Simulation { world: self.world }
+    }
+}

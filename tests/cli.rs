@@ -1,0 +1,119 @@
+//! The binary end to end: outputs, exit codes, no overwriting.
+
+use std::path::Path;
+use std::process::Command;
+
+fn sph() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sph-ecs"))
+}
+
+fn scene() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes/dambreak.ron")
+        .display()
+        .to_string()
+}
+
+#[test]
+fn a_short_run_writes_snapshots_csv_and_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let status = sph()
+        .args([
+            &scene(),
+            "--quiet",
+            "--threads",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args([
+            "--set",
+            "end=Tn(0.2)",
+            "--set",
+            "snapshots=[Tn(0.0), Tn(0.1), Tn(0.2)]",
+        ])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    for f in [
+        "timeseries.csv",
+        "front.png",
+        "particles.pvd",
+        "particles_tn00.000.vtu",
+        "particles_tn00.100.png",
+        "particles_tn00.200.vtu",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    assert!(csv.starts_with("t_s,tn,front_m"));
+    let rows = csv.lines().count() - 1;
+    assert!(rows >= 20, "{rows} rows");
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+
+    // A second run into the same folder refuses to overwrite, with exit code 2.
+    let again = sph()
+        .args([
+            &scene(),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "end=Tn(0.05)",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+}
+
+#[test]
+fn bad_input_exits_with_2_and_a_located_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.ron");
+    std::fs::write(&bad, "Scene(\n  name: \"x\",\n  spacing: ,\n)").unwrap();
+    let out = sph().arg(&bad).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(&format!("{}:3:", bad.display())), "{err}");
+    assert_eq!(err.lines().count(), 1, "one clear error: {err}");
+
+    let missing = sph().arg("no-such.ron").output().unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    let unknown_flag = sph().args([&scene(), "--bogus"]).output().unwrap();
+    assert_eq!(unknown_flag.status.code(), Some(2));
+}
+
+#[test]
+fn plan_prints_the_order_and_skips() {
+    let out = sph()
+        .args([
+            &scene(),
+            "--plan",
+            "--set",
+            "boundary=NoWalls",
+            "--set",
+            "viscosity=0.0",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("400 fluid, 0 wall, 0 ghost"), "{text}");
+    assert!(text.contains("skipped  mirror_ghosts"), "{text}");
+    let i = |s: &str| {
+        text.find(s)
+            .unwrap_or_else(|| panic!("{s} missing from {text}"))
+    };
+    assert!(i("rebuild_neighbours") < i("density<") && i("density<") < i("mirror_ghosts"));
+    assert!(
+        i("mirror_ghosts") < i("detect_free_surface") && i("detect_free_surface") < i("momentum<")
+    );
+    assert!(i("momentum<") < i("symplectic") && i("symplectic") < i("writeback"));
+}

@@ -1,0 +1,35 @@
+#!/usr/bin/env python3
+"""Read a .vtu file with meshio and summarise its point data as JSON.
+
+Usage: python3 tests/read_vtu.py FILE.vtu
+
+Prints {"points": N, "fields": {name: [components, sum], ...}}. Used by tests/vtk_meshio.rs to
+check that our VTK writer produces files a third-party reader understands.
+Exit status 3 means meshio is not installed.
+"""
+
+import json
+import sys
+
+try:
+    import meshio
+except ImportError:
+    print("meshio is not installed: pip install meshio", file=sys.stderr)
+    sys.exit(3)
+
+
+def main() -> None:
+    if len(sys.argv) != 2:
+        print(__doc__.strip().splitlines()[2], file=sys.stderr)
+        sys.exit(2)
+    mesh = meshio.read(sys.argv[1])
+    fields = {}
+    for name, values in mesh.point_data.items():
+        components = 1 if values.ndim == 1 else int(values.shape[1])
+        # float() of a float64 sum keeps full precision; json prints floats with repr.
+        fields[name] = [components, float(values.astype("float64").sum())]
+    print(json.dumps({"points": int(len(mesh.points)), "fields": fields}))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,135 @@
+//! Bad scenes give one clear error with file, line and column; `--set` is checked like the file.
+
+use sph_ecs::scene::{SceneError, load, parse};
+use std::path::Path;
+
+fn dambreak_text() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/dambreak.ron"))
+        .unwrap()
+}
+
+fn err(text: &str, sets: &[&str]) -> SceneError {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    parse(text, Path::new("scenes/x.ron"), &sets).expect_err("must be refused")
+}
+
+#[test]
+fn syntax_error_names_file_line_and_column() {
+    let text = "Scene(\n    name: \"x\",\n    spacing: 0.005\n    viscosity: 1e-3,\n)";
+    let e = err(text, &[]);
+    assert_eq!(e.at, Some((4, 5)), "{e}");
+    let shown = e.to_string();
+    assert!(shown.starts_with("scenes/x.ron:4:5: "), "{shown}");
+    assert!(
+        shown.contains("Expected"),
+        "says what was expected: {shown}"
+    );
+}
+
+#[test]
+fn unknown_field_and_wrong_type_are_located() {
+    let text = dambreak_text().replace("    gamma: 7.0,", "    gama: 7.0,");
+    let e = err(&text, &[]);
+    assert!(e.to_string().contains("gama"), "{e}");
+    assert!(e.at.is_some(), "{e}");
+    let text = dambreak_text().replace("spacing: 0.005,", "spacing: \"fine\",");
+    let e = err(&text, &[]);
+    let line = text
+        .lines()
+        .position(|l| l.contains("spacing: \"fine\""))
+        .unwrap()
+        + 1;
+    assert_eq!(e.at.map(|a| a.0), Some(line), "{e}");
+}
+
+#[test]
+fn values_are_checked_with_the_field_location() {
+    let text = dambreak_text();
+    let line_of = |key: &str| {
+        text.lines()
+            .position(|l| l.trim_start().starts_with(key))
+            .unwrap()
+            + 1
+    };
+    let e = err(&text.replace("spacing: 0.005,", "spacing: -0.005,"), &[]);
+    assert_eq!(e.at, Some((line_of("spacing:"), 14)), "{e}");
+    assert!(
+        e.message
+            .contains("`spacing` must be a positive number (m), got -0.005"),
+        "{e}"
+    );
+
+    let e = err(&text.replace("time_step: 5e-5,", "time_step: 1e-4,"), &[]);
+    assert_eq!(e.at.map(|a| a.0), Some(line_of("time_step:")), "{e}");
+    assert!(
+        e.message.contains("exceeds the stability bound cfl·h/C"),
+        "{e}"
+    );
+    assert!(e.message.contains("7.1392e-5 s"), "{e}");
+
+    let e = err(
+        &text.replace("column: (width: 0.1,", "column: (width: 0.6,"),
+        &[],
+    );
+    assert!(e.message.contains("does not fit in the tank"), "{e}");
+    assert_eq!(e.at.map(|a| a.0), Some(line_of("column:")), "{e}");
+}
+
+#[test]
+fn set_overrides_are_checked_like_the_file() {
+    let text = dambreak_text();
+    let s = parse(
+        &text,
+        Path::new("x.ron"),
+        &[
+            "spacing=0.0025".into(),
+            "time_step=2.5e-5".into(),
+            "end=Seconds(0.05)".into(),
+        ],
+    )
+    .unwrap();
+    assert_eq!(s.spacing, 0.0025);
+    assert_eq!(s.end_seconds(), 0.05);
+    let e = err(&text, &["spacing=-1"]);
+    assert_eq!(e.from_set.as_deref(), Some("spacing=-1"));
+    assert!(
+        e.to_string()
+            .contains("in --set spacing=-1: `spacing` must be a positive number"),
+        "{e}"
+    );
+    let e = err(&text, &["time_step=1.0"]);
+    assert!(e.to_string().contains("in --set time_step=1.0"), "{e}");
+    let e = err(&text, &["spacing=abc"]);
+    assert_eq!(e.from_set.as_deref(), Some("spacing=abc"), "{e}");
+    let e = err(&text, &["nonsense=1"]);
+    assert!(e.to_string().contains("nonsense"), "{e}");
+    let e = err(&text, &["spacing"]);
+    assert!(e.to_string().contains("is not FIELD=VALUE"), "{e}");
+    // A field the file leaves at its default can be set too.
+    let s = parse(
+        &text.replace("    cfl: 0.25,\n", ""),
+        Path::new("x.ron"),
+        &["cfl=0.2".into()],
+    )
+    .unwrap();
+    assert_eq!(s.cfl, 0.2);
+}
+
+#[test]
+fn huge_scenes_are_refused_with_count_and_memory() {
+    let e = err(&dambreak_text(), &["spacing=1e-6", "time_step=1e-9"]);
+    assert!(
+        e.message.contains("particles") && e.message.contains("GiB"),
+        "{e}"
+    );
+}
+
+#[test]
+fn missing_file_is_an_error_not_a_panic() {
+    let e = load(Path::new("no/such/scene.ron"), &[]).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("no/such/scene.ron: cannot read the scene file"),
+        "{e}"
+    );
+}

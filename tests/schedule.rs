@@ -1,0 +1,159 @@
+//! The real schedule, built on tiny worlds: order, skipped systems, ambiguity detection.
+
+use bevy_ecs::prelude::*;
+use sph_ecs::resources::Features;
+use sph_ecs::schedule::{Plan, SphStage, SphStep, StageSystems, system_order};
+use sph_ecs::solver_arrays::SolverArrays;
+use sph_ecs::testing::TinyWorld;
+
+fn position(order: &[String], name: &str) -> usize {
+    order
+        .iter()
+        .position(|s| s.starts_with(name))
+        .unwrap_or_else(|| panic!("{name} not in {order:?}"))
+}
+
+#[test]
+fn step_and_stage_run_in_the_required_order() {
+    let mut w = TinyWorld::from_scene(&TinyWorld::scene(&[]));
+    let step = system_order(&mut w.world, SphStep).unwrap();
+    let stage = system_order(&mut w.world, SphStage).unwrap();
+    let s: Vec<usize> = [
+        "rebuild_neighbours",
+        "run_stages",
+        "check_health",
+        "writeback",
+    ]
+    .iter()
+    .map(|n| position(&step, n))
+    .collect();
+    assert!(s.windows(2).all(|p| p[0] < p[1]), "step order {step:?}");
+    let names = [
+        "density",
+        "mirror_ghosts",
+        "detect_free_surface",
+        "momentum",
+        "symplectic",
+    ];
+    let g: Vec<usize> = names.iter().map(|n| position(&stage, n)).collect();
+    assert!(g.windows(2).all(|p| p[0] < p[1]), "stage order {stage:?}");
+
+    // The printed plan lists the systems in the order bevy runs them.
+    let plan = w.world.resource::<Plan>().clone();
+    let planned: Vec<String> = plan
+        .entries
+        .iter()
+        .filter(|e| e.schedule == "stage")
+        .map(|e| e.system.clone())
+        .collect();
+    for (p, s) in planned.iter().zip(&stage) {
+        let short = s.split('<').next().unwrap();
+        assert!(
+            p.starts_with(short),
+            "plan {planned:?} vs schedule {stage:?}"
+        );
+    }
+}
+
+#[test]
+fn a_step_runs_every_stage_twice_and_advances_the_clock() {
+    let mut w = TinyWorld::from_scene(&TinyWorld::scene(&[]));
+    w.step();
+    let clock = *w.world.resource::<sph_ecs::resources::SimClock>();
+    assert_eq!(clock.step, 1);
+    assert!((clock.time - 1e-4).abs() < 1e-15);
+    assert_eq!(
+        *w.world.resource::<sph_ecs::resources::Stage>(),
+        sph_ecs::resources::Stage::Corrector
+    );
+}
+
+#[test]
+fn plan_says_why_systems_are_skipped() {
+    let dry = TinyWorld::from_scene(&TinyWorld::scene(&[
+        "boundary=NoWalls",
+        "viscosity=0.0",
+        "free_surface=Off",
+    ]));
+    let f = *dry.world.resource::<Features>();
+    assert_eq!(
+        f,
+        Features {
+            ghosts: false,
+            viscosity: false,
+            free_surface: false
+        }
+    );
+    let text = dry.into_simulation().plan();
+    assert!(
+        text.contains("skipped  mirror_ghosts: the scene has no walls"),
+        "{text}"
+    );
+    assert!(text.contains("skipped  detect_free_surface"), "{text}");
+    assert!(
+        text.contains("runs     momentum<cubic spline, inviscid>"),
+        "{text}"
+    );
+    assert!(text.contains("no viscous term"), "{text}");
+
+    let wet = TinyWorld::from_scene(&TinyWorld::scene(&[]))
+        .into_simulation()
+        .plan();
+    assert!(wet.contains("runs     mirror_ghosts"), "{wet}");
+    assert!(
+        wet.contains("runs     momentum<cubic spline, laminar"),
+        "{wet}"
+    );
+    assert!(
+        wet.contains("skipped  momentum<cubic spline, inviscid>"),
+        "{wet}"
+    );
+}
+
+#[test]
+fn skipped_systems_do_not_run() {
+    // With no walls the mirror must not run: a ghost spawned by hand keeps its own density.
+    let s = TinyWorld::scene(&["boundary=NoWalls"]);
+    let mut w = TinyWorld::empty(&s);
+    w.world.insert_resource(Features {
+        ghosts: false,
+        viscosity: true,
+        free_surface: true,
+    });
+    let wall = w.spawn(
+        sph_ecs::components::Kind::Wall,
+        glam::DVec2::new(0.0, 0.0),
+        glam::DVec2::ZERO,
+        1010.0,
+    );
+    let ghost = w.spawn_ghost(glam::DVec2::new(0.0, -0.01), 1000.0, wall);
+    w.step();
+    assert_eq!(w.get::<sph_ecs::components::Density>(ghost).0, 1000.0);
+    w.world.insert_resource(Features {
+        ghosts: true,
+        viscosity: true,
+        free_surface: true,
+    });
+    w.step();
+    assert_eq!(
+        w.get::<sph_ecs::components::Density>(ghost).0,
+        w.get::<sph_ecs::components::Density>(wall).0
+    );
+}
+
+fn touch_a(mut a: ResMut<SolverArrays>) {
+    a.drho.clear();
+}
+fn touch_b(mut a: ResMut<SolverArrays>) {
+    a.acc.clear();
+}
+
+#[test]
+fn two_unordered_systems_on_the_same_data_fail_loudly() {
+    let mut w = TinyWorld::from_scene(&TinyWorld::scene(&[]));
+    w.world.schedule_scope(SphStage, |_, s| {
+        s.add_systems((touch_a, touch_b).in_set(StageSystems::Momentum));
+    });
+    let err = system_order(&mut w.world, SphStage).unwrap_err();
+    assert!(err.contains("touch_a") && err.contains("touch_b"), "{err}");
+}
