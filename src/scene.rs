@@ -145,6 +145,9 @@ pub struct Scene {
     /// Martin & Moyce surge-front CSV for the front figure, relative to the scene file.
     #[serde(default)]
     pub reference_data: Option<String>,
+    /// Health checks and what to do when one fails.
+    #[serde(default)]
+    pub health: crate::systems::health::HealthConfig,
 }
 
 mod defaults {
@@ -528,6 +531,7 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             "`output_every` must be at least 1 step".to_string(),
         ));
     }
+    s.health.check().map_err(|(field, m)| (field, m))?;
     let n = s.particle_estimate();
     if n > MAX_PARTICLES {
         return Err((

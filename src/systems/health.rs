@@ -8,6 +8,18 @@ use crate::components::Kind;
 use crate::resources::{SimClock, SimParams};
 use crate::solver_arrays::SolverArrays;
 
+/// Health-check settings of a scene (the `health` field).
+#[derive(serde::Deserialize, Debug, Clone, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct HealthConfig {}
+
+impl HealthConfig {
+    /// Checks the values; returns the offending field path (as in the scene) and the message.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        Ok(())
+    }
+}
+
 /// Why a run stopped.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Failure {
