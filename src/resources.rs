@@ -24,6 +24,10 @@ pub struct SimParams {
     pub viscosity: f64,
     /// Free-surface threshold β: fluid with ρ < β ρ0 is free surface.
     pub beta: f64,
+    /// δ of the density-diffusion term (0 when off).
+    pub delta: f64,
+    /// α of the artificial viscosity (0 when not used).
+    pub alpha: f64,
     /// Time step Δt, s.
     pub dt: f64,
     /// Initial water depth H, m (the reference length of the dimensionless time).
@@ -58,8 +62,12 @@ pub struct SimClock {
 pub struct Features {
     /// The scene has wall particles with ghost rows behind them.
     pub ghosts: bool,
-    /// μ > 0: the laminar viscous term runs.
+    /// A viscous term is on (μ > 0 for the laminar forms, α > 0 for artificial viscosity).
     pub viscosity: bool,
+    /// A density-diffusion (δ-SPH) term is on.
+    pub diffusion: bool,
+    /// Wall particles take the Adami et al. (2012) extrapolated pressure.
+    pub adami_walls: bool,
     /// The density-threshold free-surface condition is on.
     pub free_surface: bool,
 }
@@ -72,4 +80,6 @@ pub enum Stage {
     Predictor,
     /// Second half: forces at the mid-step state.
     Corrector,
+    /// The only evaluation of a one-stage scheme (Verlet).
+    Full,
 }

@@ -53,10 +53,62 @@ pub enum KernelChoice {
 /// Boundary treatment of the tank walls.
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
 pub enum Boundary {
-    /// Fixed wall particles on the wall lines and this many rows of ghost particles behind them.
+    /// The paper's: fixed wall particles on the wall lines (density from continuity) and this
+    /// many rows of ghost particles behind them copying the wall particle's density and pressure.
     GhostRows(u32),
+    /// DualSPHysics dynamic boundary (DBC): this many layers of fixed particles, the first l0/2
+    /// outside the wall line, with density from continuity.
+    Dynamic(u32),
+    /// Adami et al. (2012): this many layers of fixed particles, the first l0/2 outside the wall
+    /// line, with pressure extrapolated from the fluid, hydrostatic term included.
+    Adami(u32),
     /// No walls at all (fluid in free fall; mostly for tests).
     NoWalls,
+}
+
+impl Boundary {
+    /// Layers of boundary particles (wall line plus ghost rows, or wall layers).
+    pub fn layers(self) -> u32 {
+        match self {
+            Boundary::GhostRows(n) => n + 1,
+            Boundary::Dynamic(n) | Boundary::Adami(n) => n,
+            Boundary::NoWalls => 0,
+        }
+    }
+}
+
+/// Density diffusion added to the continuity equation (δ-SPH).
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Default)]
+pub enum Diffusion {
+    /// None: the paper's continuity equation.
+    #[default]
+    Off,
+    /// Molteni & Colagrossi (2009) with coefficient δ; drifts still-water pressure low.
+    MolteniColagrossi(f64),
+    /// Fourtakas et al. (2019) with coefficient δ: diffuses only the non-hydrostatic density.
+    Fourtakas(f64),
+}
+
+/// The viscous term of the momentum equation.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Default)]
+pub enum ViscousModel {
+    /// The paper's laminar term with μ = `viscosity`.
+    #[default]
+    Laminar,
+    /// Morris et al. (1997) laminar term with μ = `viscosity`.
+    Morris,
+    /// Monaghan artificial viscosity with coefficient α (`viscosity` is not used).
+    Artificial(f64),
+}
+
+/// The time integrator.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Default)]
+pub enum IntegratorChoice {
+    /// Symplectic predictor-corrector (two force evaluations per step).
+    #[default]
+    Symplectic,
+    /// Monaghan's Verlet scheme with a forward-Euler step every n steps (one evaluation per step).
+    Verlet(u32),
 }
 
 /// Free-surface treatment.
@@ -111,8 +163,17 @@ pub struct Scene {
     /// Smoothing kernel.
     #[serde(default)]
     pub kernel: KernelChoice,
-    /// Dynamic viscosity μ, Pa·s (0 switches the viscous term off).
+    /// Dynamic viscosity μ, Pa·s, of the laminar terms (0 switches them off).
     pub viscosity: f64,
+    /// Which viscous term.
+    #[serde(default)]
+    pub viscous_model: ViscousModel,
+    /// Density diffusion (δ-SPH).
+    #[serde(default)]
+    pub density_diffusion: Diffusion,
+    /// Time integrator.
+    #[serde(default)]
+    pub integrator: IntegratorChoice,
     /// Artificial sound speed.
     #[serde(default = "defaults::sound_speed")]
     pub sound_speed: SoundSpeed,
@@ -372,15 +433,11 @@ impl Scene {
     /// Particle count estimate (fluid + wall + ghost) used to refuse huge scenes before allocating.
     pub fn particle_estimate(&self) -> u64 {
         let (nx, ny) = self.column_cells();
-        let boundary = match self.boundary {
-            Boundary::GhostRows(rows) => {
-                let per_row = (self.tank.length / self.spacing) as u64
-                    + 2 * (self.tank.height / self.spacing) as u64
-                    + 1;
-                (rows as u64 + 1) * (per_row + 2 * rows as u64)
-            }
-            Boundary::NoWalls => 0,
-        };
+        let layers = self.boundary.layers() as u64;
+        let per_layer = (self.tank.length / self.spacing) as u64
+            + 2 * (self.tank.height / self.spacing) as u64
+            + 1;
+        let boundary = layers.saturating_mul(per_layer.saturating_add(2 * layers));
         nx.saturating_mul(ny).saturating_add(boundary)
     }
 }
@@ -458,7 +515,7 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             ),
         ));
     }
-    if matches!(s.boundary, Boundary::GhostRows(_)) && s.column.height > s.tank.height + 1e-12 {
+    if s.boundary != Boundary::NoWalls && s.column.height > s.tank.height + 1e-12 {
         return Err((
             "column.height",
             format!(
@@ -467,17 +524,49 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             ),
         ));
     }
-    if let Boundary::GhostRows(rows) = s.boundary {
-        let need = (2.0 * s.h_ratio).ceil() as u32;
-        if rows < need || rows > 16 {
+    let need = (2.0 * s.h_ratio).ceil() as u32;
+    let rows = match s.boundary {
+        Boundary::GhostRows(n) | Boundary::Dynamic(n) | Boundary::Adami(n) => Some(n),
+        Boundary::NoWalls => None,
+    };
+    if let Some(rows) = rows
+        && !(need..=16).contains(&rows)
+    {
+        return Err((
+            "boundary",
+            format!(
+                "`{:?}` needs between {need} (to cover the kernel support 2h = {:.2} l0) and 16 layers",
+                s.boundary,
+                2.0 * s.h_ratio
+            ),
+        ));
+    }
+    match s.density_diffusion {
+        Diffusion::MolteniColagrossi(d) | Diffusion::Fourtakas(d)
+            if !(d.is_finite() && d > 0.0 && d <= 1.0) =>
+        {
             return Err((
-                "boundary",
-                format!(
-                    "`GhostRows({rows})` must be between {need} (to cover the kernel support 2h = {:.2} l0) and 16",
-                    2.0 * s.h_ratio
-                ),
+                "density_diffusion",
+                format!("the δ-SPH coefficient δ must be in (0, 1], got {d}"),
             ));
         }
+        _ => {}
+    }
+    if let ViscousModel::Artificial(a) = s.viscous_model
+        && !(a.is_finite() && (0.0..=1.0).contains(&a))
+    {
+        return Err((
+            "viscous_model",
+            format!("the artificial viscosity α must be in [0, 1], got {a}"),
+        ));
+    }
+    if let IntegratorChoice::Verlet(n) = s.integrator
+        && n == 0
+    {
+        return Err((
+            "integrator",
+            "`Verlet(n)` needs n ≥ 1 (a forward-Euler step every n steps)".to_string(),
+        ));
     }
     if let FreeSurfaceChoice::DensityThreshold(b) = s.free_surface
         && !(b.is_finite() && b > 0.5 && b <= 1.0)

@@ -10,10 +10,13 @@ use std::fmt::Write as _;
 
 use crate::kernels::{CubicSpline, Kernel, WendlandC2};
 use crate::resources::{Features, Stage};
-use crate::scene::KernelChoice;
+use crate::scene::{Diffusion, KernelChoice, ViscousModel};
+use crate::systems::density::{DiffusionTerm, Fourtakas, MolteniColagrossi, NoDiffusion};
 use crate::systems::health::{Health, check_health};
-use crate::systems::momentum::{Inviscid, PaperLaminar, ViscousTerm};
-use crate::systems::{density, free_surface, ghosts, integrate, momentum, neighbours, writeback};
+use crate::systems::momentum::{Artificial, Inviscid, Morris, PaperLaminar, ViscousTerm};
+use crate::systems::{
+    density, free_surface, ghosts, integrate, momentum, neighbours, wall_pressure, writeback,
+};
 
 /// The schedule run once per time step.
 #[derive(ScheduleLabel, Clone, Debug, PartialEq, Eq, Hash)]
@@ -59,6 +62,11 @@ pub enum Integrator {
     /// Symplectic predictor-corrector (two force evaluations per step).
     #[default]
     Symplectic,
+    /// Verlet with a forward-Euler step every `euler_every` steps (one evaluation per step).
+    Verlet {
+        /// Steps between Euler steps.
+        euler_every: u32,
+    },
 }
 
 impl Integrator {
@@ -66,6 +74,7 @@ impl Integrator {
     pub fn stages(self) -> &'static [Stage] {
         match self {
             Integrator::Symplectic => &[Stage::Predictor, Stage::Corrector],
+            Integrator::Verlet { .. } => &[Stage::Full],
         }
     }
 }
@@ -75,14 +84,22 @@ impl Integrator {
 pub enum RunWhen {
     /// Every time.
     Always,
-    /// The scene has walls with ghost rows.
+    /// The scene has ghost particles.
     Ghosts,
-    /// μ > 0.
+    /// The walls are Adami et al. (2012) walls.
+    AdamiWalls,
+    /// A viscous term is on.
     Viscous,
-    /// μ = 0.
+    /// No viscous term is on.
     Inviscid,
+    /// A density-diffusion term is on.
+    Diffusion,
+    /// No density-diffusion term is on.
+    NoDiffusion,
     /// The free-surface threshold is on.
     FreeSurface,
+    /// Not in the schedule at all, for the reason given (shown in the plan only).
+    NotInScene(&'static str),
 }
 
 impl RunWhen {
@@ -91,9 +108,13 @@ impl RunWhen {
         match self {
             RunWhen::Always => true,
             RunWhen::Ghosts => f.ghosts,
+            RunWhen::AdamiWalls => f.adami_walls,
             RunWhen::Viscous => f.viscosity,
             RunWhen::Inviscid => !f.viscosity,
+            RunWhen::Diffusion => f.diffusion,
+            RunWhen::NoDiffusion => !f.diffusion,
             RunWhen::FreeSurface => f.free_surface,
+            RunWhen::NotInScene(_) => false,
         }
     }
 
@@ -101,10 +122,16 @@ impl RunWhen {
     pub fn skip_reason(self) -> &'static str {
         match self {
             RunWhen::Always => "",
-            RunWhen::Ghosts => "the scene has no walls (boundary: NoWalls)",
-            RunWhen::Viscous => "μ = 0: no viscous term",
-            RunWhen::Inviscid => "μ > 0: the viscous variant runs instead",
+            RunWhen::Ghosts => {
+                "the scene has no ghost particles (no walls, or walls without GhostRows)"
+            }
+            RunWhen::AdamiWalls => "the walls are not Adami walls",
+            RunWhen::Viscous => "no viscous term (μ = 0, or α = 0)",
+            RunWhen::Inviscid => "the viscous variant runs instead",
+            RunWhen::Diffusion => "no density diffusion",
+            RunWhen::NoDiffusion => "the δ-SPH variant runs instead",
             RunWhen::FreeSurface => "free_surface: Off",
+            RunWhen::NotInScene(why) => why,
         }
     }
 
@@ -219,10 +246,14 @@ impl Plan {
 }
 
 /// The physics choices that select monomorphised systems.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhysicsChoice {
     /// Smoothing kernel.
     pub kernel: KernelChoice,
+    /// Density diffusion.
+    pub diffusion: Diffusion,
+    /// Viscous term.
+    pub viscous: ViscousModel,
     /// Time integrator.
     pub integrator: Integrator,
 }
@@ -298,8 +329,10 @@ pub fn install(world: &mut World, choice: PhysicsChoice) {
             .chain(),
     );
     match choice.kernel {
-        KernelChoice::CubicSpline => add_stage_systems::<CubicSpline>(&mut stage, &mut plan),
-        KernelChoice::WendlandC2 => add_stage_systems::<WendlandC2>(&mut stage, &mut plan),
+        KernelChoice::CubicSpline => {
+            add_stage_systems::<CubicSpline>(&mut stage, &mut plan, choice)
+        }
+        KernelChoice::WendlandC2 => add_stage_systems::<WendlandC2>(&mut stage, &mut plan, choice),
     }
     match choice.integrator {
         Integrator::Symplectic => {
@@ -311,6 +344,16 @@ pub fn install(world: &mut World, choice: PhysicsChoice) {
                 RunWhen::Always,
             );
         }
+        Integrator::Verlet { euler_every } => {
+            stage.add_systems(integrate::verlet.in_set(StageSystems::Integrate));
+            plan.push(
+                "stage",
+                StageSystems::Integrate,
+                format!("verlet (forward Euler every {euler_every} steps)"),
+                RunWhen::Always,
+            );
+            world.insert_resource(integrate::VerletHistory::default());
+        }
     }
     world.insert_resource(choice.integrator);
     world.insert_resource(plan);
@@ -318,24 +361,31 @@ pub fn install(world: &mut World, choice: PhysicsChoice) {
     world.add_schedule(stage);
 }
 
-fn add_stage_systems<K: Kernel>(stage: &mut Schedule, plan: &mut Plan) {
-    stage.add_systems(density::density::<K>.in_set(StageSystems::Density));
-    plan.push(
-        "stage",
-        StageSystems::Density,
-        format!("density<{}> (Tait EOS, continuity eq. 10)", K::NAME),
-        RunWhen::Always,
-    );
+fn add_stage_systems<K: Kernel>(stage: &mut Schedule, plan: &mut Plan, choice: PhysicsChoice) {
+    match choice.diffusion {
+        Diffusion::Off => add_density::<K, NoDiffusion>(stage, plan, false),
+        Diffusion::MolteniColagrossi(_) => add_density::<K, MolteniColagrossi>(stage, plan, true),
+        Diffusion::Fourtakas(_) => add_density::<K, Fourtakas>(stage, plan, true),
+    }
     stage.add_systems(
-        ghosts::mirror_ghosts
-            .in_set(StageSystems::Ghosts)
-            .run_if(RunWhen::Ghosts.condition()),
+        (
+            ghosts::mirror_ghosts.run_if(RunWhen::Ghosts.condition()),
+            wall_pressure::wall_pressure::<K>.run_if(RunWhen::AdamiWalls.condition()),
+        )
+            .chain()
+            .in_set(StageSystems::Ghosts),
     );
     plan.push(
         "stage",
         StageSystems::Ghosts,
         "mirror_ghosts",
         RunWhen::Ghosts,
+    );
+    plan.push(
+        "stage",
+        StageSystems::Ghosts,
+        format!("wall_pressure<{}> (Adami et al. 2012)", K::NAME),
+        RunWhen::AdamiWalls,
     );
     stage.add_systems(
         free_surface::detect_free_surface
@@ -348,34 +398,71 @@ fn add_stage_systems<K: Kernel>(stage: &mut Schedule, plan: &mut Plan) {
         "detect_free_surface (ρ < β ρ0 → p = 0)",
         RunWhen::FreeSurface,
     );
+    match choice.viscous {
+        ViscousModel::Laminar => add_momentum::<K, PaperLaminar>(stage, plan),
+        ViscousModel::Morris => add_momentum::<K, Morris>(stage, plan),
+        ViscousModel::Artificial(_) => add_momentum::<K, Artificial>(stage, plan),
+    }
+}
+
+/// The density system: the plain variant, and the δ-SPH variant `D` when the scene has one.
+fn add_density<K: Kernel, D: DiffusionTerm>(stage: &mut Schedule, plan: &mut Plan, chosen: bool) {
+    let plain = format!(
+        "density<{}, {}> (Tait EOS, continuity eq. 10)",
+        K::NAME,
+        NoDiffusion::NAME
+    );
+    if chosen {
+        stage.add_systems(
+            (
+                density::density::<K, NoDiffusion>.run_if(RunWhen::NoDiffusion.condition()),
+                density::density::<K, D>.run_if(RunWhen::Diffusion.condition()),
+            )
+                .chain()
+                .in_set(StageSystems::Density),
+        );
+        plan.push("stage", StageSystems::Density, plain, RunWhen::NoDiffusion);
+        let name = format!(
+            "density<{}, {}> (Tait EOS, continuity + diffusion)",
+            K::NAME,
+            D::NAME
+        );
+        plan.push("stage", StageSystems::Density, name, RunWhen::Diffusion);
+    } else {
+        stage.add_systems(density::density::<K, NoDiffusion>.in_set(StageSystems::Density));
+        plan.push("stage", StageSystems::Density, plain, RunWhen::Always);
+        let why = RunWhen::NotInScene("density_diffusion: Off");
+        plan.push(
+            "stage",
+            StageSystems::Density,
+            "density with δ-SPH diffusion",
+            why,
+        );
+    }
+}
+
+/// The momentum system: the inviscid variant, and the scene's viscous variant `V`.
+fn add_momentum<K: Kernel, V: ViscousTerm>(stage: &mut Schedule, plan: &mut Plan) {
     stage.add_systems(
         (
             momentum::momentum::<K, Inviscid>.run_if(RunWhen::Inviscid.condition()),
-            momentum::momentum::<K, PaperLaminar>.run_if(RunWhen::Viscous.condition()),
+            momentum::momentum::<K, V>.run_if(RunWhen::Viscous.condition()),
         )
             .chain()
             .in_set(StageSystems::Momentum),
     );
-    plan.push(
-        "stage",
-        StageSystems::Momentum,
-        format!(
-            "momentum<{}, {}> (pressure + gravity)",
-            K::NAME,
-            Inviscid::NAME
-        ),
-        RunWhen::Inviscid,
+    let inviscid = format!(
+        "momentum<{}, {}> (pressure + gravity)",
+        K::NAME,
+        Inviscid::NAME
     );
-    plan.push(
-        "stage",
-        StageSystems::Momentum,
-        format!(
-            "momentum<{}, {}> (pressure + viscosity + gravity)",
-            K::NAME,
-            PaperLaminar::NAME
-        ),
-        RunWhen::Viscous,
+    plan.push("stage", StageSystems::Momentum, inviscid, RunWhen::Inviscid);
+    let viscous = format!(
+        "momentum<{}, {}> (pressure + viscosity + gravity)",
+        K::NAME,
+        V::NAME
     );
+    plan.push("stage", StageSystems::Momentum, viscous, RunWhen::Viscous);
 }
 
 /// The systems of a schedule in the order they execute, by short name; builds the schedule,

@@ -9,7 +9,9 @@ use crate::components::*;
 use crate::eos::Tait;
 use crate::kernels::{CubicSpline, Kernel, WendlandC2};
 use crate::resources::{Features, SimClock, SimParams, Stage};
-use crate::scene::{Boundary, FreeSurfaceChoice, KernelChoice, Scene};
+use crate::scene::{
+    Boundary, Diffusion, FreeSurfaceChoice, IntegratorChoice, KernelChoice, Scene, ViscousModel,
+};
 use crate::schedule::{Integrator, PhysicsChoice};
 use crate::solver_arrays::SolverArrays;
 use crate::systems::health::Health;
@@ -41,8 +43,8 @@ pub fn params_from_scene(s: &Scene) -> SimParams {
     let eos = Tait::new(s.rho0, c, s.gamma);
     let l0 = s.spacing;
     let margin = match s.boundary {
-        Boundary::GhostRows(rows) => rows as f64 * l0,
         Boundary::NoWalls => 1e3 * s.tank.length.max(s.tank.height),
+        b => b.layers() as f64 * l0,
     };
     let domain = (
         DVec2::new(-margin, -margin),
@@ -63,6 +65,14 @@ pub fn params_from_scene(s: &Scene) -> SimParams {
         beta: match s.free_surface {
             FreeSurfaceChoice::DensityThreshold(b) => b,
             FreeSurfaceChoice::Off => 0.0,
+        },
+        delta: match s.density_diffusion {
+            Diffusion::Off => 0.0,
+            Diffusion::MolteniColagrossi(d) | Diffusion::Fourtakas(d) => d,
+        },
+        alpha: match s.viscous_model {
+            ViscousModel::Artificial(a) => a,
+            _ => 0.0,
         },
         dt: s.time_step,
         depth: s.column.height,
@@ -88,13 +98,23 @@ pub fn build_world(s: &Scene) -> World {
     let mut world = World::new();
     let params = params_from_scene(s);
     let info = spawn_particles(&mut world, s, &params);
-    let features = Features {
-        ghosts: info.ghost > 0,
-        viscosity: s.viscosity > 0.0,
-        free_surface: matches!(s.free_surface, FreeSurfaceChoice::DensityThreshold(_)),
-    };
+    let features = scene_features(s, info.ghost > 0);
     insert_resources(&mut world, s, params, features, info);
     world
+}
+
+/// The optional parts of the physics a scene switches on.
+pub fn scene_features(s: &Scene, has_ghosts: bool) -> Features {
+    Features {
+        ghosts: has_ghosts,
+        viscosity: match s.viscous_model {
+            ViscousModel::Laminar | ViscousModel::Morris => s.viscosity > 0.0,
+            ViscousModel::Artificial(a) => a > 0.0,
+        },
+        diffusion: s.density_diffusion != Diffusion::Off,
+        adami_walls: matches!(s.boundary, Boundary::Adami(_)),
+        free_surface: matches!(s.free_surface, FreeSurfaceChoice::DensityThreshold(_)),
+    }
 }
 
 /// Inserts the resources and schedules for a scene into a world whose particles are spawned
@@ -114,13 +134,17 @@ pub fn insert_resources(
     world.insert_resource(SolverArrays::default());
     world.insert_resource(GatherScratch::default());
     world.insert_resource(Health::default());
-    crate::schedule::install(
-        world,
-        PhysicsChoice {
-            kernel: s.kernel,
-            integrator: Integrator::Symplectic,
-        },
-    );
+    let integrator = match s.integrator {
+        IntegratorChoice::Symplectic => Integrator::Symplectic,
+        IntegratorChoice::Verlet(n) => Integrator::Verlet { euler_every: n },
+    };
+    let choice = PhysicsChoice {
+        kernel: s.kernel,
+        diffusion: s.density_diffusion,
+        viscous: s.viscous_model,
+        integrator,
+    };
+    crate::schedule::install(world, choice);
 }
 
 /// The particle mass of eq. (17) for a scene's kernel and spacing.
@@ -164,17 +188,56 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams) -> Setu
     let n_fluid = fluid.len();
     world.spawn_batch(fluid);
 
-    let Boundary::GhostRows(rows) = s.boundary else {
-        return SetupInfo {
-            fluid: n_fluid,
-            wall: 0,
-            ghost: 0,
-            mass,
-        };
-    };
-    // Wall particles on the lattice i·l0, j·l0: floor j = 0, left wall i = 0, right wall i = nl.
     let nl = (s.tank.length / l0).round() as i64;
     let nh = (s.tank.height / l0).round() as i64;
+    let (n_wall, n_ghost) = match s.boundary {
+        Boundary::NoWalls => (0, 0),
+        Boundary::GhostRows(rows) => {
+            spawn_ghost_walls(world, nl, nh, rows as i64, l0, mass, &state)
+        }
+        Boundary::Dynamic(layers) | Boundary::Adami(layers) => {
+            // Layer k sits at (k + ½) l0 outside the wall line, so the wall line lies halfway
+            // between the fluid and the first layer, at x = 0, y = 0 and x = length.
+            let mut walls = Vec::new();
+            for k in 0..layers as i64 {
+                let off = (k as f64 + 0.5) * l0;
+                for i in -(k + 1)..=nl + k {
+                    walls.push(DVec2::new((i as f64 + 0.5) * l0, -off));
+                }
+                for j in 0..nh {
+                    let y = (j as f64 + 0.5) * l0;
+                    walls.push(DVec2::new(-off, y));
+                    walls.push(DVec2::new(s.tank.length + off, y));
+                }
+            }
+            let n = walls.len();
+            world.spawn_batch(walls.into_iter().map(|x| {
+                let (rho, p) = state(x);
+                (Kind::Wall, Position(x), rho, p, Mass(mass))
+            }));
+            (n, 0)
+        }
+    };
+    SetupInfo {
+        fluid: n_fluid,
+        wall: n_wall,
+        ghost: n_ghost,
+        mass,
+    }
+}
+
+/// The paper's walls: particles on the wall lines and `rows` rows of ghosts behind them.
+/// Returns the (wall, ghost) counts.
+fn spawn_ghost_walls(
+    world: &mut World,
+    nl: i64,
+    nh: i64,
+    rows: i64,
+    l0: f64,
+    mass: f64,
+    state: &dyn Fn(DVec2) -> (Density, Pressure),
+) -> (usize, usize) {
+    // Wall particles on the lattice i·l0, j·l0: floor j = 0, left wall i = 0, right wall i = nl.
     let mut wall_at: HashMap<(i64, i64), Entity> = HashMap::new();
     let mut wall_cells = Vec::new();
     wall_cells.extend((0..=nl).map(|i| (i, 0)));
@@ -190,10 +253,9 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams) -> Setu
     // Ghost rows behind the walls. A ghost mirrors the wall particle at its position clamped onto
     // the tank outline: straight along the wall normal, and the corner particle for the blocks
     // below the corners (a diagonal normal).
-    let r = rows as i64;
     let mut ghost_cells = Vec::new();
-    ghost_cells.extend((-r..=nl + r).flat_map(|i| (1..=r).map(move |k| (i, -k))));
-    ghost_cells.extend((0..=nh).flat_map(|j| (1..=r).flat_map(move |k| [(-k, j), (nl + k, j)])));
+    ghost_cells.extend((-rows..=nl + rows).flat_map(|i| (1..=rows).map(move |k| (i, -k))));
+    ghost_cells.extend((0..=nh).flat_map(|j| (1..=rows).flat_map(move |k| [(-k, j), (nl + k, j)])));
     let mut ghosts = Vec::with_capacity(ghost_cells.len());
     for (i, j) in ghost_cells {
         let src = (i.clamp(0, nl), j.clamp(0, nh));
@@ -204,10 +266,5 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams) -> Setu
     }
     let n_ghost = ghosts.len();
     world.spawn_batch(ghosts);
-    SetupInfo {
-        fluid: n_fluid,
-        wall: wall_at.len(),
-        ghost: n_ghost,
-        mass,
-    }
+    (wall_at.len(), n_ghost)
 }

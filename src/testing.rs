@@ -20,7 +20,9 @@ use std::path::Path;
 use crate::components::*;
 use crate::resources::Features;
 use crate::scene::{self, Scene};
-use crate::setup::{SetupInfo, build_world, insert_resources, params_from_scene, scene_mass};
+use crate::setup::{
+    SetupInfo, build_world, insert_resources, params_from_scene, scene_features, scene_mass,
+};
 use crate::simulation::Simulation;
 
 /// A small scene whose fields can be overridden by a snippet of `field: value,` lines.
@@ -57,7 +59,7 @@ impl TinyWorld {
     }
 
     /// A world with a scene's resources and schedules but no particles; spawn them by hand.
-    /// Every optional feature is on, as for a scene with walls, viscosity and a free surface.
+    /// Ghost mirroring and the free surface are on whatever the scene says; the rest follows it.
     pub fn empty(s: &Scene) -> Self {
         let mut world = World::new();
         let params = params_from_scene(s);
@@ -69,8 +71,8 @@ impl TinyWorld {
         };
         let features = Features {
             ghosts: true,
-            viscosity: s.viscosity > 0.0,
             free_surface: true,
+            ..scene_features(s, true)
         };
         insert_resources(&mut world, s, params, features, info);
         TinyWorld { world }

@@ -43,7 +43,9 @@ fn step_and_stage_run_in_the_required_order() {
     let planned: Vec<String> = plan
         .entries
         .iter()
-        .filter(|e| e.schedule == "stage")
+        .filter(|e| {
+            e.schedule == "stage" && !matches!(e.when, sph_ecs::schedule::RunWhen::NotInScene(_))
+        })
         .map(|e| e.system.clone())
         .collect();
     for (p, s) in planned.iter().zip(&stage) {
@@ -81,12 +83,14 @@ fn plan_says_why_systems_are_skipped() {
         Features {
             ghosts: false,
             viscosity: false,
+            diffusion: false,
+            adami_walls: false,
             free_surface: false
         }
     );
     let text = dry.into_simulation().plan();
     assert!(
-        text.contains("skipped  mirror_ghosts: the scene has no walls"),
+        text.contains("skipped  mirror_ghosts: the scene has no ghost particles"),
         "{text}"
     );
     assert!(text.contains("skipped  detect_free_surface"), "{text}");
@@ -118,6 +122,8 @@ fn skipped_systems_do_not_run() {
     w.world.insert_resource(Features {
         ghosts: false,
         viscosity: true,
+        diffusion: false,
+        adami_walls: false,
         free_surface: true,
     });
     let wall = w.spawn(
@@ -132,6 +138,8 @@ fn skipped_systems_do_not_run() {
     w.world.insert_resource(Features {
         ghosts: true,
         viscosity: true,
+        diffusion: false,
+        adami_walls: false,
         free_surface: true,
     });
     w.step();

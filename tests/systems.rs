@@ -7,6 +7,7 @@ use sph_ecs::eos::Tait;
 use sph_ecs::kernels::{CubicSpline, Kernel};
 use sph_ecs::resources::SimParams;
 use sph_ecs::setup::SetupInfo;
+use sph_ecs::systems::density::NoDiffusion;
 use sph_ecs::systems::{density, free_surface, ghosts};
 use sph_ecs::testing::TinyWorld;
 
@@ -18,7 +19,7 @@ fn ghosts_copy_density_and_pressure_from_their_wall_particle() {
     let g1 = w.spawn_ghost(DVec2::new(0.0, -0.01), 1000.0, wall);
     let g2 = w.spawn_ghost(DVec2::new(0.05, -0.02), 1000.0, far_wall);
     w.gather();
-    w.run(density::density::<CubicSpline>);
+    w.run(density::density::<CubicSpline, NoDiffusion>);
     w.run(ghosts::mirror_ghosts);
     w.writeback();
     let p_wall = w.get::<Pressure>(wall).0;
@@ -57,7 +58,7 @@ fn free_surface_is_density_below_beta_rho0_and_gets_zero_pressure() {
     let inside = w.spawn(Kind::Fluid, DVec2::new(0.0, 0.0), DVec2::ZERO, 995.0);
     let wall = w.spawn(Kind::Wall, DVec2::new(0.3, 0.0), DVec2::ZERO, 950.0);
     w.gather();
-    w.run(density::density::<CubicSpline>);
+    w.run(density::density::<CubicSpline, NoDiffusion>);
     w.run(free_surface::detect_free_surface);
     w.writeback();
     assert!(w.get::<FreeSurface>(surface).0);
@@ -135,7 +136,7 @@ fn continuity_is_zero_at_rest_and_positive_under_compression() {
     );
     let c = w.spawn(Kind::Fluid, DVec2::new(0.5, 0.5), DVec2::ZERO, 1000.0);
     w.gather();
-    w.run(density::density::<CubicSpline>);
+    w.run(density::density::<CubicSpline, NoDiffusion>);
     let arrays = w.world.resource::<sph_ecs::solver_arrays::SolverArrays>();
     let rate = |e| arrays.drho[arrays.slot_of[Entity::index_u32(e) as usize] as usize];
     assert!(

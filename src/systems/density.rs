@@ -1,6 +1,8 @@
-//! Density stage: pressure from the Tait EOS and the continuity equation (10).
+//! Density stage: pressure from the Tait EOS and dρ/dt from the continuity equation (10), with
+//! an optional density-diffusion (δ-SPH) term chosen per scene as a type.
 
 use bevy_ecs::prelude::*;
+use glam::DVec2;
 use rayon::prelude::*;
 
 use crate::components::Kind;
@@ -9,20 +11,156 @@ use crate::kernels::Kernel;
 use crate::resources::SimParams;
 use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 
-/// dρ_a/dt = Σ_b m_b (u_a − u_b)·∇_a W_ab for one particle (fluid or wall).
+/// A density-diffusion term added to the continuity equation, resolved at compile time.
+pub trait DiffusionTerm: Copy + Send + Sync + 'static {
+    /// Name shown in the plan.
+    const NAME: &'static str;
+    /// Builds the term from the run's parameters.
+    fn new(params: &SimParams) -> Self;
+    /// Contribution of fluid neighbour b to dρ_a/dt (both fluid; the caller masks the rest).
+    fn pair(
+        &self,
+        rho_a: f64,
+        rho_b: f64,
+        y_a: f64,
+        y_b: f64,
+        vol_b: f64,
+        rab: DVec2,
+        r: f64,
+        grad: DVec2,
+    ) -> f64;
+}
+
+/// No diffusion: the paper's plain continuity equation.
+#[derive(Clone, Copy, Debug)]
+pub struct NoDiffusion;
+
+impl DiffusionTerm for NoDiffusion {
+    const NAME: &'static str = "no diffusion";
+    fn new(_: &SimParams) -> Self {
+        NoDiffusion
+    }
+    #[inline(always)]
+    fn pair(&self, _: f64, _: f64, _: f64, _: f64, _: f64, _: DVec2, _: f64, _: DVec2) -> f64 {
+        0.0
+    }
+}
+
+/// Brookshaw's Laplacian factor shared by the δ-SPH terms: 2 δ h C (r_ab·∇W)/(r² + η²) V_b.
 #[inline(always)]
-pub fn continuity_rate<K: Kernel>(arrays: &SolverArrays, kernel: &K, a: usize) -> f64 {
-    let ua = arrays.vel[a];
+fn laplacian_weight(coef: f64, eta2: f64, vol_b: f64, rab: DVec2, r: f64, grad: DVec2) -> f64 {
+    coef * vol_b * rab.dot(grad) / (r * r + eta2)
+}
+
+/// Molteni & Colagrossi (2009): δ h C ∇²ρ. Drifts still-water pressure downward, because it
+/// also diffuses the hydrostatic density gradient.
+#[derive(Clone, Copy, Debug)]
+pub struct MolteniColagrossi {
+    coef: f64,
+    eta2: f64,
+}
+
+impl DiffusionTerm for MolteniColagrossi {
+    const NAME: &'static str = "δ-SPH Molteni-Colagrossi";
+    fn new(p: &SimParams) -> Self {
+        MolteniColagrossi {
+            coef: 2.0 * p.delta * p.h * p.sound_speed,
+            eta2: 0.01 * p.h * p.h,
+        }
+    }
+    #[inline(always)]
+    fn pair(
+        &self,
+        rho_a: f64,
+        rho_b: f64,
+        _: f64,
+        _: f64,
+        vol_b: f64,
+        rab: DVec2,
+        r: f64,
+        grad: DVec2,
+    ) -> f64 {
+        (rho_a - rho_b) * laplacian_weight(self.coef, self.eta2, vol_b, rab, r, grad)
+    }
+}
+
+/// Fourtakas et al. (2019): diffuses only the dynamic part of the density, ρ − ρ_hydrostatic,
+/// so a still tank stays hydrostatic.
+#[derive(Clone, Copy, Debug)]
+pub struct Fourtakas {
+    coef: f64,
+    eta2: f64,
+    rho0: f64,
+    /// ρ0 g / B: the hydrostatic density slope factor.
+    k: f64,
+    inv_gamma: f64,
+}
+
+impl DiffusionTerm for Fourtakas {
+    const NAME: &'static str = "δ-SPH Fourtakas";
+    fn new(p: &SimParams) -> Self {
+        Fourtakas {
+            coef: 2.0 * p.delta * p.h * p.sound_speed,
+            eta2: 0.01 * p.h * p.h,
+            rho0: p.rho0,
+            k: p.rho0 * p.gravity.length() / p.tait_b,
+            inv_gamma: 1.0 / p.gamma,
+        }
+    }
+    #[inline(always)]
+    fn pair(
+        &self,
+        rho_a: f64,
+        rho_b: f64,
+        y_a: f64,
+        y_b: f64,
+        vol_b: f64,
+        rab: DVec2,
+        r: f64,
+        grad: DVec2,
+    ) -> f64 {
+        // Hydrostatic ρ_a − ρ_b: positive when a lies below b.
+        let hydro = self.rho0 * ((1.0 + self.k * (y_b - y_a)).max(0.0).powf(self.inv_gamma) - 1.0);
+        (rho_a - rho_b - hydro) * laplacian_weight(self.coef, self.eta2, vol_b, rab, r, grad)
+    }
+}
+
+/// dρ_a/dt = Σ_b m_b (u_a − u_b)·∇_a W_ab (+ the diffusion term between fluid particles).
+#[inline(always)]
+pub fn continuity_rate<K: Kernel, D: DiffusionTerm>(
+    arrays: &SolverArrays,
+    kernel: &K,
+    diff: &D,
+    a: usize,
+) -> f64 {
+    let (ua, rho_a, y_a) = (arrays.vel[a], arrays.rho[a], arrays.pos[a].y);
+    let fluid_a = arrays.fluid_mask[a];
     let mut sum = 0.0;
     arrays.for_each_neighbour(a, kernel.support(), |b, rab, r| {
-        sum += arrays.mass[b] * (ua - arrays.vel[b]).dot(kernel.grad(rab, r));
+        let grad = kernel.grad(rab, r);
+        let m_b = arrays.mass[b];
+        sum += m_b * (ua - arrays.vel[b]).dot(grad);
+        let rho_b = arrays.rho[b];
+        let mask = fluid_a * arrays.fluid_mask[b];
+        sum += mask
+            * diff.pair(
+                rho_a,
+                rho_b,
+                y_a,
+                arrays.pos[b].y,
+                m_b / rho_b,
+                rab,
+                r,
+                grad,
+            );
     });
     sum
 }
 
 /// Sets p = EOS(ρ) on fluid and wall particles and dρ/dt on them; ghosts are left to the mirror.
-pub fn density_stage<K: Kernel>(arrays: &mut SolverArrays, params: &SimParams) {
+pub fn density_stage<K: Kernel, D: DiffusionTerm>(arrays: &mut SolverArrays, params: &SimParams) {
     let kernel = K::new(params.h);
+    let diff = D::new(params);
     let eos = Tait {
         rho0: params.rho0,
         b: params.tait_b,
@@ -37,7 +175,7 @@ pub fn density_stage<K: Kernel>(arrays: &mut SolverArrays, params: &SimParams) {
         .with_min_len(PAR_MIN_LEN)
         .for_each(|(i, (d, p))| {
             if a.kind[i] != Kind::Ghost {
-                *d = continuity_rate(a, &kernel, i);
+                *d = continuity_rate(a, &kernel, &diff, i);
                 *p = eos.pressure(a.rho[i]);
             } else {
                 *d = 0.0;
@@ -47,7 +185,10 @@ pub fn density_stage<K: Kernel>(arrays: &mut SolverArrays, params: &SimParams) {
     arrays.p = p;
 }
 
-/// System: the density stage with kernel `K`.
-pub fn density<K: Kernel>(mut arrays: ResMut<SolverArrays>, params: Res<SimParams>) {
-    density_stage::<K>(&mut arrays, &params);
+/// System: the density stage with kernel `K` and diffusion term `D`.
+pub fn density<K: Kernel, D: DiffusionTerm>(
+    mut arrays: ResMut<SolverArrays>,
+    params: Res<SimParams>,
+) {
+    density_stage::<K, D>(&mut arrays, &params);
 }

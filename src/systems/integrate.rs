@@ -57,6 +57,7 @@ pub fn symplectic_stage(a: &mut SolverArrays, dt: f64, rho0: f64, stage: Stage) 
                 }
             }
         }
+        Stage::Full => debug_assert!(false, "the symplectic scheme has no single-stage step"),
     }
 }
 
@@ -72,4 +73,93 @@ pub fn symplectic(
         clock.step += 1;
         clock.time = clock.step as f64 * params.dt;
     }
+}
+
+/// Start-of-step velocity and density of the previous step, per entity, for the Verlet scheme.
+#[derive(Resource, Default, Debug)]
+pub struct VerletHistory {
+    /// uⁿ⁻¹ by `Entity::index_u32()`.
+    pub vel: Vec<glam::DVec2>,
+    /// ρⁿ⁻¹ by `Entity::index_u32()`.
+    pub rho: Vec<f64>,
+    /// Whether the entry holds a value (false until the particle's first step).
+    pub valid: Vec<bool>,
+}
+
+/// Monaghan's Verlet step: uⁿ⁺¹ = uⁿ⁻¹ + 2Δt aⁿ, rⁿ⁺¹ = rⁿ + Δt uⁿ + Δt²/2 aⁿ, ρⁿ⁺¹ = ρⁿ⁻¹ + 2Δt Dⁿ,
+/// with a forward-Euler step instead every `euler_every` steps (and on a particle's first step)
+/// to damp the leapfrog's odd-even decoupling.
+pub fn verlet_stage(
+    a: &mut SolverArrays,
+    hist: &mut VerletHistory,
+    dt: f64,
+    rho0: f64,
+    euler: bool,
+) {
+    let need = a
+        .entity
+        .iter()
+        .map(|e| e.index_u32() as usize + 1)
+        .max()
+        .unwrap_or(0);
+    if hist.vel.len() < need {
+        hist.vel.resize(need, glam::DVec2::ZERO);
+        hist.rho.resize(need, 0.0);
+        hist.valid.resize(need, false);
+    }
+    for i in 0..a.len() {
+        let k = a.entity[i].index_u32() as usize;
+        let leap = !euler && hist.valid[k];
+        let (u, rho) = (a.vel[i], a.rho[i]);
+        match a.kind[i] {
+            Kind::Fluid => {
+                a.pos[i] += u * dt + a.acc[i] * (0.5 * dt * dt);
+                a.vel[i] = if leap {
+                    hist.vel[k] + a.acc[i] * (2.0 * dt)
+                } else {
+                    u + a.acc[i] * dt
+                };
+                a.rho[i] = if leap {
+                    hist.rho[k] + a.drho[i] * (2.0 * dt)
+                } else {
+                    rho + a.drho[i] * dt
+                };
+            }
+            Kind::Wall => {
+                let next = if leap {
+                    hist.rho[k] + a.drho[i] * (2.0 * dt)
+                } else {
+                    rho + a.drho[i] * dt
+                };
+                a.rho[i] = next.max(rho0);
+            }
+            Kind::Ghost => {}
+        }
+        hist.vel[k] = u;
+        hist.rho[k] = rho;
+        hist.valid[k] = true;
+    }
+}
+
+/// System: the Verlet integrator, Euler every `euler_every` steps as the [`Integrator`] says.
+pub fn verlet(
+    mut arrays: ResMut<SolverArrays>,
+    mut hist: ResMut<VerletHistory>,
+    params: Res<SimParams>,
+    integrator: Res<crate::schedule::Integrator>,
+    mut clock: ResMut<SimClock>,
+) {
+    let every = match *integrator {
+        crate::schedule::Integrator::Verlet { euler_every } => euler_every.max(1) as u64,
+        _ => 1,
+    };
+    verlet_stage(
+        &mut arrays,
+        &mut hist,
+        params.dt,
+        params.rho0,
+        clock.step % every == 0,
+    );
+    clock.step += 1;
+    clock.time = clock.step as f64 * params.dt;
 }

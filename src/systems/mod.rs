@@ -7,4 +7,5 @@ pub mod health;
 pub mod integrate;
 pub mod momentum;
 pub mod neighbours;
+pub mod wall_pressure;
 pub mod writeback;

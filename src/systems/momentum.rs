@@ -78,6 +78,73 @@ impl ViscousTerm for PaperLaminar {
     }
 }
 
+/// Morris et al. (1997): m_b (μ_a+μ_b)/(ρ_a ρ_b) · u_ab (r_ab·∇W)/(|r_ab|² + 0.01h²), between
+/// fluid particles (slip walls).
+#[derive(Clone, Copy, Debug)]
+pub struct Morris {
+    two_mu: f64,
+    eta2: f64,
+}
+
+impl ViscousTerm for Morris {
+    const NAME: &'static str = "Morris laminar";
+    fn new(p: &SimParams) -> Self {
+        Morris {
+            two_mu: 2.0 * p.viscosity,
+            eta2: 0.01 * p.h * p.h,
+        }
+    }
+    #[inline(always)]
+    fn pair(
+        &self,
+        m_b: f64,
+        rho_a: f64,
+        rho_b: f64,
+        uab: DVec2,
+        rab: DVec2,
+        r: f64,
+        grad: DVec2,
+        fluid_b: f64,
+    ) -> DVec2 {
+        uab * (fluid_b * m_b * self.two_mu / (rho_a * rho_b) * rab.dot(grad) / (r * r + self.eta2))
+    }
+}
+
+/// Monaghan (1992) artificial viscosity: −m_b Π_ab ∇W with Π_ab = −α C h (u_ab·r_ab)/(ρ̄ (r² + η²))
+/// for approaching pairs, walls included (as DualSPHysics does).
+#[derive(Clone, Copy, Debug)]
+pub struct Artificial {
+    alpha_c_h: f64,
+    eta2: f64,
+}
+
+impl ViscousTerm for Artificial {
+    const NAME: &'static str = "artificial (Monaghan α)";
+    fn new(p: &SimParams) -> Self {
+        Artificial {
+            alpha_c_h: p.alpha * p.sound_speed * p.h,
+            eta2: 0.01 * p.h * p.h,
+        }
+    }
+    #[inline(always)]
+    fn pair(
+        &self,
+        m_b: f64,
+        rho_a: f64,
+        rho_b: f64,
+        uab: DVec2,
+        rab: DVec2,
+        r: f64,
+        grad: DVec2,
+        _: f64,
+    ) -> DVec2 {
+        // Only approaching pairs (u·r < 0) are damped; min() keeps the loop branch-free.
+        let ur = uab.dot(rab).min(0.0);
+        let pi = -self.alpha_c_h * ur / (0.5 * (rho_a + rho_b) * (r * r + self.eta2));
+        -grad * (m_b * pi)
+    }
+}
+
 /// du_a/dt for one fluid particle.
 #[inline(always)]
 pub fn acceleration<K: Kernel, V: ViscousTerm>(

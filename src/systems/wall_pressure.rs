@@ -1,0 +1,55 @@
+//! Adami, Hu & Adams (2012) generalised wall boundary: each wall particle takes the pressure
+//! extrapolated from the fluid around it, hydrostatic term included, and the matching density.
+
+use bevy_ecs::prelude::*;
+use rayon::prelude::*;
+
+use crate::components::Kind;
+use crate::eos::Tait;
+use crate::kernels::Kernel;
+use crate::resources::SimParams;
+use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+
+/// p_w = (Σ_f p_f W_wf + g·Σ_f ρ_f (r_w − r_f) W_wf) / Σ_f W_wf for fixed walls, clamped at 0
+/// so walls never pull fluid; ρ_w from the inverse EOS. A wall with no fluid near keeps p = 0.
+pub fn wall_pressure_stage<K: Kernel>(arrays: &mut SolverArrays, params: &SimParams) {
+    let kernel = K::new(params.h);
+    let eos = Tait {
+        rho0: params.rho0,
+        b: params.tait_b,
+        gamma: params.gamma,
+    };
+    let g = params.gravity;
+    let a = &*arrays;
+    let wall_p: Vec<f64> = (0..a.len())
+        .into_par_iter()
+        .with_min_len(PAR_MIN_LEN)
+        .map(|w| {
+            if a.kind[w] != Kind::Wall {
+                return 0.0;
+            }
+            let (mut sum_p, mut sum_w) = (0.0, 0.0);
+            a.for_each_neighbour(w, kernel.support(), |f, rwf, r| {
+                let wgt = kernel.w(r) * a.fluid_mask[f];
+                sum_p += (a.p[f] + a.rho[f] * g.dot(rwf)) * wgt;
+                sum_w += wgt;
+            });
+            if sum_w > 0.0 {
+                (sum_p / sum_w).max(0.0)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    for (w, pw) in wall_p.into_iter().enumerate() {
+        if arrays.kind[w] == Kind::Wall {
+            arrays.p[w] = pw;
+            arrays.rho[w] = eos.density(pw);
+        }
+    }
+}
+
+/// System: the Adami wall pressure with kernel `K`.
+pub fn wall_pressure<K: Kernel>(mut arrays: ResMut<SolverArrays>, params: Res<SimParams>) {
+    wall_pressure_stage::<K>(&mut arrays, &params);
+}
