@@ -69,3 +69,7 @@ impl Kind {
         }
     }
 }
+
+/// Marks the wall and ghost particles of obstacle number `0` (its index in the scene's list).
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Obstacle(pub u32);

@@ -144,6 +144,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
                 .push(sample(&snap, out.mass, scene.spacing, scene.gravity));
             if want_snap {
                 out.write_snapshot(&snap)?;
+                write_gauges(&sim, &opts.out)?;
                 next_snap += 1;
             }
         }
@@ -156,6 +157,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
             let path = opts.out.join("failure.vtu");
             vtk::write_vtu(&path, &snap)?;
             out.finish(reference.as_deref())?;
+            write_gauges(&sim, &opts.out)?;
             return Err(RunError::Unstable {
                 failure,
                 snapshot: path,
@@ -168,6 +170,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
     }
     bar.finish_and_clear();
     out.finish(reference.as_deref())?;
+    write_gauges(&sim, &opts.out)?;
     let wall = started.elapsed().as_secs_f64();
     let summary = RunSummary {
         particles: info.total(),
@@ -185,6 +188,14 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
         opts.out.display()
     ));
     Ok(summary)
+}
+
+/// Writes `gauges.csv` when the scene has gauges or obstacles.
+fn write_gauges(sim: &Simulation, dir: &Path) -> Result<(), RunError> {
+    if let Some(log) = sim.world.get_resource::<crate::gauges::GaugeLog>() {
+        log.write_csv(&dir.join("gauges.csv"))?;
+    }
+    Ok(())
 }
 
 /// Creates the output folder, refusing to overwrite earlier results unless forced.

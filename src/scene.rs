@@ -206,6 +206,15 @@ pub struct Scene {
     /// Martin & Moyce surge-front CSV for the front figure, relative to the scene file.
     #[serde(default)]
     pub reference_data: Option<String>,
+    /// Optional features by name; systems that need an absent feature do not run.
+    #[serde(default)]
+    pub features: Vec<String>,
+    /// Obstacles made of wall particles, inside the tank.
+    #[serde(default)]
+    pub obstacles: Vec<crate::obstacles::Shape>,
+    /// Point gauges sampled into `gauges.csv` at the output rate.
+    #[serde(default)]
+    pub gauges: Vec<crate::gauges::Gauge>,
     /// Health checks and what to do when one fails.
     #[serde(default)]
     pub health: crate::systems::health::HealthConfig,
@@ -620,7 +629,28 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             "`output_every` must be at least 1 step".to_string(),
         ));
     }
-    s.health.check().map_err(|(field, m)| (field, m))?;
+    s.health.check()?;
+    for o in &s.obstacles {
+        o.check(s.spacing).map_err(|m| ("obstacles", m))?;
+        let (lo, hi) = o.bounds();
+        if s.boundary != Boundary::NoWalls
+            && (lo.x < 0.0 || lo.y < 0.0 || hi.x > s.tank.length || hi.y > s.tank.height)
+        {
+            return Err((
+                "obstacles",
+                format!("the obstacle {o:?} is not inside the tank"),
+            ));
+        }
+    }
+    let mut names = std::collections::BTreeSet::new();
+    for g in &s.gauges {
+        if g.name().is_empty() || !names.insert(g.name().to_string()) {
+            return Err((
+                "gauges",
+                format!("gauge names must be unique and non-empty: {:?}", g.name()),
+            ));
+        }
+    }
     let n = s.particle_estimate();
     if n > MAX_PARTICLES {
         return Err((

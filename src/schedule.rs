@@ -8,7 +8,10 @@ use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, ScheduleLabel};
 use std::fmt::Write as _;
 
+use crate::gauges::{GaugeLog, sample_gauges};
 use crate::kernels::{CubicSpline, Kernel, WendlandC2};
+use crate::obstacles::{ObstacleSet, obstacle_loads};
+use crate::plugin::{SceneFeatures, SphPlugin, add_stage_systems, add_step_systems, plan};
 use crate::resources::{Features, Stage};
 use crate::scene::{Diffusion, KernelChoice, ViscousModel};
 use crate::systems::density::{DiffusionTerm, Fourtakas, MolteniColagrossi, NoDiffusion};
@@ -100,11 +103,13 @@ pub enum RunWhen {
     FreeSurface,
     /// Not in the schedule at all, for the reason given (shown in the plan only).
     NotInScene(&'static str),
+    /// The scene names this optional feature in its `features` list.
+    Feature(&'static str),
 }
 
 impl RunWhen {
     /// Whether the condition holds for these features.
-    pub fn holds(self, f: &Features) -> bool {
+    pub fn holds(self, f: &Features, named: &SceneFeatures) -> bool {
         match self {
             RunWhen::Always => true,
             RunWhen::Ghosts => f.ghosts,
@@ -115,6 +120,7 @@ impl RunWhen {
             RunWhen::NoDiffusion => !f.diffusion,
             RunWhen::FreeSurface => f.free_surface,
             RunWhen::NotInScene(_) => false,
+            RunWhen::Feature(name) => named.has(name),
         }
     }
 
@@ -132,11 +138,13 @@ impl RunWhen {
             RunWhen::NoDiffusion => "the δ-SPH variant runs instead",
             RunWhen::FreeSurface => "free_surface: Off",
             RunWhen::NotInScene(why) => why,
+            RunWhen::Feature(_) => "the feature is not in the scene's `features` list",
         }
     }
 
-    fn condition(self) -> impl FnMut(Res<Features>) -> bool + Clone {
-        move |f: Res<Features>| self.holds(&f)
+    /// The run condition that tests this.
+    pub fn condition(self) -> impl FnMut(Res<Features>, Res<SceneFeatures>) -> bool + Clone {
+        move |f: Res<Features>, n: Res<SceneFeatures>| self.holds(&f, &n)
     }
 }
 
@@ -178,12 +186,12 @@ impl Plan {
     }
 
     /// The systems that run for these features, in order.
-    pub fn running(&self, f: &Features) -> Vec<&PlanEntry> {
-        self.entries.iter().filter(|e| e.when.holds(f)).collect()
+    pub fn running(&self, f: &Features, n: &SceneFeatures) -> Vec<&PlanEntry> {
+        self.entries.iter().filter(|e| e.when.holds(f, n)).collect()
     }
 
     /// A readable plan: every set in order, each system, and for each skipped one why.
-    pub fn render(&self, f: &Features, integrator: Integrator) -> String {
+    pub fn render(&self, f: &Features, n: &SceneFeatures, integrator: Integrator) -> String {
         let mut s = String::new();
         let stages: Vec<String> = integrator
             .stages()
@@ -216,16 +224,23 @@ impl Plan {
                 ];
                 for (j, ss) in stage_sets.iter().enumerate() {
                     let _ = writeln!(s, "       {}.{}. {ss:?}", i + 1, j + 1);
-                    self.render_set(&mut s, "stage", &format!("{ss:?}"), f, "            ");
+                    self.render_set(&mut s, "stage", &format!("{ss:?}"), (f, n), "            ");
                 }
             } else {
-                self.render_set(&mut s, "step", &format!("{set:?}"), f, "       ");
+                self.render_set(&mut s, "step", &format!("{set:?}"), (f, n), "       ");
             }
         }
         s
     }
 
-    fn render_set(&self, s: &mut String, schedule: &str, set: &str, f: &Features, indent: &str) {
+    fn render_set(
+        &self,
+        s: &mut String,
+        schedule: &str,
+        set: &str,
+        f: (&Features, &SceneFeatures),
+        indent: &str,
+    ) {
         let mut any = false;
         for e in self
             .entries
@@ -233,7 +248,7 @@ impl Plan {
             .filter(|e| e.schedule == schedule && e.set == set)
         {
             any = true;
-            if e.when.holds(f) {
+            if e.when.holds(f.0, f.1) {
                 let _ = writeln!(s, "{indent}runs     {}", e.system);
             } else {
                 let _ = writeln!(s, "{indent}skipped  {}: {}", e.system, e.when.skip_reason());
@@ -246,7 +261,7 @@ impl Plan {
 }
 
 /// The physics choices that select monomorphised systems.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
 pub struct PhysicsChoice {
     /// Smoothing kernel.
     pub kernel: KernelChoice,
@@ -279,9 +294,8 @@ fn strict(schedule: &mut Schedule) {
     schedule.set_executor(bevy_ecs::schedule::SingleThreadedExecutor::new());
 }
 
-/// Builds both schedules and inserts them and the plan into the world.
+/// Builds both schedules with their chained sets, then lets the built-in plugins fill them.
 pub fn install(world: &mut World, choice: PhysicsChoice) {
-    let mut plan = Plan::default();
     let mut step = Schedule::new(SphStep);
     strict(&mut step);
     step.configure_sets(
@@ -294,28 +308,6 @@ pub fn install(world: &mut World, choice: PhysicsChoice) {
         )
             .chain(),
     );
-    step.add_systems(neighbours::rebuild_neighbours.in_set(StepSystems::Neighbours));
-    plan.push(
-        "step",
-        StepSystems::Neighbours,
-        "rebuild_neighbours (gather into cell-sorted arrays, cell = 2h)",
-        RunWhen::Always,
-    );
-    step.add_systems(run_stages.in_set(StepSystems::Stages).run_if(no_failure));
-    step.add_systems(
-        (check_health, writeback::writeback)
-            .chain()
-            .in_set(StepSystems::Writeback)
-            .run_if(no_failure),
-    );
-    plan.push(
-        "step",
-        StepSystems::Writeback,
-        "check_health",
-        RunWhen::Always,
-    );
-    plan.push("step", StepSystems::Writeback, "writeback", RunWhen::Always);
-
     let mut stage = Schedule::new(SphStage);
     strict(&mut stage);
     stage.configure_sets(
@@ -328,40 +320,180 @@ pub fn install(world: &mut World, choice: PhysicsChoice) {
         )
             .chain(),
     );
-    match choice.kernel {
-        KernelChoice::CubicSpline => {
-            add_stage_systems::<CubicSpline>(&mut stage, &mut plan, choice)
-        }
-        KernelChoice::WendlandC2 => add_stage_systems::<WendlandC2>(&mut stage, &mut plan, choice),
-    }
-    match choice.integrator {
-        Integrator::Symplectic => {
-            stage.add_systems(integrate::symplectic.in_set(StageSystems::Integrate));
-            plan.push(
-                "stage",
-                StageSystems::Integrate,
-                "symplectic (predictor-corrector)",
-                RunWhen::Always,
-            );
-        }
-        Integrator::Verlet { euler_every } => {
-            stage.add_systems(integrate::verlet.in_set(StageSystems::Integrate));
-            plan.push(
-                "stage",
-                StageSystems::Integrate,
-                format!("verlet (forward Euler every {euler_every} steps)"),
-                RunWhen::Always,
-            );
-            world.insert_resource(integrate::VerletHistory::default());
-        }
-    }
-    world.insert_resource(choice.integrator);
-    world.insert_resource(plan);
     world.add_schedule(step);
     world.add_schedule(stage);
+    world.insert_resource(Plan::default());
+    world.insert_resource(choice);
+    world.insert_resource(choice.integrator);
+    world.init_resource::<SceneFeatures>();
+    for plugin in builtin_plugins() {
+        plugin.build(world);
+    }
+    if world.contains_resource::<ObstacleSet>() {
+        ObstaclesPlugin.build(world);
+    }
+    if world.contains_resource::<GaugeLog>() {
+        GaugesPlugin.build(world);
+    }
 }
 
-fn add_stage_systems<K: Kernel>(stage: &mut Schedule, plan: &mut Plan, choice: PhysicsChoice) {
+/// The fluid's force and moment on obstacles, after the momentum stage.
+pub struct ObstaclesPlugin;
+
+impl SphPlugin for ObstaclesPlugin {
+    fn name(&self) -> &'static str {
+        "obstacles"
+    }
+    fn build(&self, world: &mut World) {
+        let sys = match world.resource::<PhysicsChoice>().kernel {
+            KernelChoice::CubicSpline => add_stage_systems(
+                world,
+                obstacle_loads::<CubicSpline>
+                    .after(StageSystems::Momentum)
+                    .before(StageSystems::Integrate),
+            ),
+            KernelChoice::WendlandC2 => add_stage_systems(
+                world,
+                obstacle_loads::<WendlandC2>
+                    .after(StageSystems::Momentum)
+                    .before(StageSystems::Integrate),
+            ),
+        };
+        let _ = sys;
+        plan(world).push(
+            "stage",
+            StageSystems::Momentum,
+            "obstacle_loads (pressure force and moment on obstacles)",
+            RunWhen::Always,
+        );
+    }
+}
+
+/// Gauge sampling after the writeback.
+pub struct GaugesPlugin;
+
+impl SphPlugin for GaugesPlugin {
+    fn name(&self) -> &'static str {
+        "gauges"
+    }
+    fn build(&self, world: &mut World) {
+        match world.resource::<PhysicsChoice>().kernel {
+            KernelChoice::CubicSpline => add_step_systems(
+                world,
+                sample_gauges::<CubicSpline>.in_set(StepSystems::Last),
+            ),
+            KernelChoice::WendlandC2 => {
+                add_step_systems(world, sample_gauges::<WendlandC2>.in_set(StepSystems::Last))
+            }
+        }
+        plan(world).push(
+            "step",
+            StepSystems::Last,
+            "sample_gauges (gauges.csv)",
+            RunWhen::Always,
+        );
+    }
+}
+
+/// The built-in physics, in the order their systems appear: each is a plugin like a user's.
+pub fn builtin_plugins() -> Vec<Box<dyn SphPlugin>> {
+    vec![
+        Box::new(NeighboursPlugin),
+        Box::new(StagePhysicsPlugin),
+        Box::new(IntegratorPlugin),
+        Box::new(WritebackPlugin),
+    ]
+}
+
+/// Neighbour rebuild and the stage loop.
+pub struct NeighboursPlugin;
+
+impl SphPlugin for NeighboursPlugin {
+    fn name(&self) -> &'static str {
+        "neighbours"
+    }
+    fn build(&self, world: &mut World) {
+        add_step_systems(
+            world,
+            neighbours::rebuild_neighbours.in_set(StepSystems::Neighbours),
+        );
+        let what = "rebuild_neighbours (gather into cell-sorted arrays, cell = 2h)";
+        plan(world).push("step", StepSystems::Neighbours, what, RunWhen::Always);
+        add_step_systems(
+            world,
+            run_stages.in_set(StepSystems::Stages).run_if(no_failure),
+        );
+    }
+}
+
+/// Density, boundary, free surface and momentum, monomorphised for the scene's choices.
+pub struct StagePhysicsPlugin;
+
+impl SphPlugin for StagePhysicsPlugin {
+    fn name(&self) -> &'static str {
+        "stage physics"
+    }
+    fn build(&self, world: &mut World) {
+        let choice = *world.resource::<PhysicsChoice>();
+        world.resource_scope(|world, mut plan: Mut<Plan>| {
+            world.schedule_scope(SphStage, |_, stage| match choice.kernel {
+                KernelChoice::CubicSpline => add_physics::<CubicSpline>(stage, &mut plan, choice),
+                KernelChoice::WendlandC2 => add_physics::<WendlandC2>(stage, &mut plan, choice),
+            })
+        });
+    }
+}
+
+/// The time integrator.
+pub struct IntegratorPlugin;
+
+impl SphPlugin for IntegratorPlugin {
+    fn name(&self) -> &'static str {
+        "integrator"
+    }
+    fn build(&self, world: &mut World) {
+        match *world.resource::<Integrator>() {
+            Integrator::Symplectic => {
+                add_stage_systems(world, integrate::symplectic.in_set(StageSystems::Integrate));
+                let what = "symplectic (predictor-corrector)";
+                plan(world).push("stage", StageSystems::Integrate, what, RunWhen::Always);
+            }
+            Integrator::Verlet { euler_every } => {
+                add_stage_systems(world, integrate::verlet.in_set(StageSystems::Integrate));
+                let what = format!("verlet (forward Euler every {euler_every} steps)");
+                plan(world).push("stage", StageSystems::Integrate, what, RunWhen::Always);
+                world.insert_resource(integrate::VerletHistory::default());
+            }
+        }
+    }
+}
+
+/// Health checks and the writeback to components.
+pub struct WritebackPlugin;
+
+impl SphPlugin for WritebackPlugin {
+    fn name(&self) -> &'static str {
+        "writeback"
+    }
+    fn build(&self, world: &mut World) {
+        add_step_systems(
+            world,
+            (check_health, writeback::writeback)
+                .chain()
+                .in_set(StepSystems::Writeback)
+                .run_if(no_failure),
+        );
+        plan(world).push(
+            "step",
+            StepSystems::Writeback,
+            "check_health",
+            RunWhen::Always,
+        );
+        plan(world).push("step", StepSystems::Writeback, "writeback", RunWhen::Always);
+    }
+}
+
+fn add_physics<K: Kernel>(stage: &mut Schedule, plan: &mut Plan, choice: PhysicsChoice) {
     match choice.diffusion {
         Diffusion::Off => add_density::<K, NoDiffusion>(stage, plan, false),
         Diffusion::MolteniColagrossi(_) => add_density::<K, MolteniColagrossi>(stage, plan, true),

@@ -144,6 +144,9 @@ pub fn insert_resources(
         viscous: s.viscous_model,
         integrator,
     };
+    world.insert_resource(crate::plugin::SceneFeatures(
+        s.features.iter().cloned().collect(),
+    ));
     crate::schedule::install(world, choice);
 }
 
@@ -181,6 +184,9 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams) -> Setu
     for j in 0..ny {
         for i in 0..nx {
             let x = DVec2::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0);
+            if s.obstacles.iter().any(|o| o.blocks(x, l0)) {
+                continue;
+            }
             let (rho, p) = state(x);
             fluid.push((Kind::Fluid, Position(x), rho, p, Mass(mass)));
         }
@@ -218,6 +224,33 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams) -> Setu
             (n, 0)
         }
     };
+    let (mut n_wall, mut n_ghost) = (n_wall, n_ghost);
+    if !s.obstacles.is_empty() {
+        let ghosts = matches!(s.boundary, Boundary::GhostRows(_));
+        let layers = match s.boundary {
+            Boundary::NoWalls => (2.0 * s.h_ratio).ceil() as u32,
+            b => b.layers(),
+        };
+        let (w, g) = crate::obstacles::spawn_obstacles(
+            world,
+            &s.obstacles,
+            l0,
+            layers,
+            ghosts,
+            mass,
+            s.rho0,
+        );
+        n_wall += w;
+        n_ghost += g;
+    }
+    if !s.gauges.is_empty() || !s.obstacles.is_empty() {
+        world.insert_resource(crate::gauges::GaugeLog {
+            gauges: s.gauges.clone(),
+            obstacles: s.obstacles.len(),
+            every: s.output_every as u64,
+            rows: Vec::new(),
+        });
+    }
     SetupInfo {
         fluid: n_fluid,
         wall: n_wall,

@@ -4,6 +4,7 @@ use bevy_ecs::prelude::*;
 
 use crate::components::*;
 use crate::output::Snapshot;
+use crate::plugin::SceneFeatures;
 use crate::resources::{Features, SimClock, SimParams};
 use crate::scene::Scene;
 use crate::schedule::{Integrator, Plan, SphStep};
@@ -51,8 +52,9 @@ impl Simulation {
     /// The printable schedule plan.
     pub fn plan(&self) -> String {
         let f = *self.world.resource::<Features>();
+        let n = self.world.resource::<SceneFeatures>();
         let i = *self.world.resource::<Integrator>();
-        self.world.resource::<Plan>().render(&f, i)
+        self.world.resource::<Plan>().render(&f, n, i)
     }
 
     /// Copies the components into a snapshot (fluid first, then walls, then ghosts).
