@@ -133,7 +133,8 @@ impl Shape {
 
     /// Whether a fluid particle at `p` would overlap the obstacle.
     pub fn blocks(&self, p: DVec2, l0: f64) -> bool {
-        self.contains(p) || self.outline_distance(p) < 0.5 * l0
+        // The tolerance keeps a particle exactly l0/2 away on either side alike.
+        self.contains(p) || self.outline_distance(p) < (0.5 - 1e-6) * l0
     }
 
     /// Checks the shape's values; returns what is wrong.
@@ -245,7 +246,8 @@ pub fn obstacle_loads<K: Kernel>(
 }
 
 /// Spawns the obstacles' particles; returns the (wall, ghost) counts. `ghosts` says whether the
-/// scene uses the paper's boundary (ghost layers inside) or wall-particle layers.
+/// scene uses the paper's boundary (ghost layers inside) or wall-particle layers; `state` gives
+/// the initial density and pressure at a point (hydrostatic under the water).
 pub fn spawn_obstacles(
     world: &mut World,
     shapes: &[Shape],
@@ -253,18 +255,25 @@ pub fn spawn_obstacles(
     layers: u32,
     ghosts: bool,
     mass: f64,
-    rho0: f64,
+    state: &dyn Fn(DVec2) -> (Density, Pressure),
+    keep: &dyn Fn(DVec2) -> bool,
 ) -> (usize, usize) {
     let (mut n_wall, mut n_ghost) = (0, 0);
     let mut set = ObstacleSet::default();
     for (k, shape) in shapes.iter().enumerate() {
         let tag = Obstacle(k as u32);
-        let outline = shape.outline(l0);
+        // Points on the tank's own walls are already wall particles there.
+        let outline: Vec<DVec2> = shape.outline(l0).into_iter().filter(|x| keep(*x)).collect();
+        if outline.is_empty() {
+            set.members.push(Vec::new());
+            set.centre.push(shape.centre());
+            continue;
+        }
         let walls: Vec<Entity> = outline
             .iter()
             .map(|&x| {
                 world
-                    .spawn((Kind::Wall, Position(x), Density(rho0), Mass(mass), tag))
+                    .spawn((Kind::Wall, Position(x), state(x), Mass(mass), tag))
                     .id()
             })
             .collect();
@@ -279,7 +288,7 @@ pub fn spawn_obstacles(
             for i in 0..=nx {
                 let x = lo + DVec2::new(i as f64, j as f64) * l0 + DVec2::splat(0.5 * l0);
                 let d = shape.outline_distance(x);
-                if !shape.contains(x) || d < 0.5 * l0 || d > layers as f64 * l0 {
+                if !shape.contains(x) || d < 0.5 * l0 || d > layers as f64 * l0 || !keep(x) {
                     continue;
                 }
                 let e = if ghosts {
@@ -295,7 +304,7 @@ pub fn spawn_obstacles(
                         .spawn((
                             Kind::Ghost,
                             Position(x),
-                            Density(rho0),
+                            state(outline[near]),
                             Mass(mass),
                             tag,
                             GhostOf(walls[near]),
@@ -304,7 +313,7 @@ pub fn spawn_obstacles(
                 } else {
                     n_wall += 1;
                     world
-                        .spawn((Kind::Wall, Position(x), Density(rho0), Mass(mass), tag))
+                        .spawn((Kind::Wall, Position(x), state(x), Mass(mass), tag))
                         .id()
                 };
                 members.push(e);

@@ -238,7 +238,11 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams) -> Setu
             layers,
             ghosts,
             mass,
-            s.rho0,
+            &state,
+            &|x: DVec2| {
+                s.boundary == Boundary::NoWalls
+                    || (x.y >= 0.5 * l0 && x.x >= 0.5 * l0 && x.x <= s.tank.length - 0.5 * l0)
+            },
         );
         n_wall += w;
         n_ghost += g;

@@ -4,7 +4,7 @@ use bevy_ecs::prelude::*;
 
 use crate::components::*;
 use crate::output::Snapshot;
-use crate::plugin::SceneFeatures;
+use crate::plugin::{SceneFeatures, SphPlugin};
 use crate::resources::{Features, SimClock, SimParams};
 use crate::scene::Scene;
 use crate::schedule::{Integrator, Plan, SphStep};
@@ -23,6 +23,15 @@ impl Simulation {
         Simulation {
             world: build_world(scene),
         }
+    }
+
+    /// Builds the world for a scene and adds user plugins after the built-in ones.
+    pub fn with_plugins(scene: &Scene, plugins: &[&dyn SphPlugin]) -> Self {
+        let mut world = build_world(scene);
+        for p in plugins {
+            p.build(&mut world);
+        }
+        Simulation { world }
     }
 
     /// Advances one time step; returns the failure if a health check stopped the run.

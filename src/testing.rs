@@ -78,6 +78,11 @@ impl TinyWorld {
         TinyWorld { world }
     }
 
+    /// Adds a plugin's systems and resources.
+    pub fn add_plugin(&mut self, plugin: &dyn crate::plugin::SphPlugin) {
+        plugin.build(&mut self.world);
+    }
+
     /// Spawns a particle with the scene's mass and the EOS pressure of its density left at 0
     /// (the density stage computes it).
     pub fn spawn(&mut self, kind: Kind, pos: DVec2, vel: DVec2, rho: f64) -> Entity {
