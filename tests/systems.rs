@@ -146,3 +146,219 @@ fn continuity_is_zero_at_rest_and_positive_under_compression() {
     assert!((rate(a) - rate(b)).abs() < 1e-9 * rate(a));
     assert_eq!(rate(c), 0.0);
 }
+
+/// Two fluid particles with the given densities and velocities, at spacing l0 on the x axis.
+fn pair(
+    rho: f64,
+    ua: DVec2,
+    ub: DVec2,
+) -> (
+    TinyWorld,
+    bevy_ecs::entity::Entity,
+    bevy_ecs::entity::Entity,
+) {
+    let mut w = TinyWorld::empty(&TinyWorld::scene(&[]));
+    let a = w.spawn(Kind::Fluid, DVec2::new(0.0, 0.05), ua, rho);
+    let b = w.spawn(Kind::Fluid, DVec2::new(0.01, 0.05), ub, rho);
+    w.gather();
+    w.run(density::density::<CubicSpline, NoDiffusion>);
+    (w, a, b)
+}
+
+fn acc_of(w: &TinyWorld, e: bevy_ecs::entity::Entity) -> DVec2 {
+    let a = w.world.resource::<sph_ecs::solver_arrays::SolverArrays>();
+    a.acc[a.slot_of[e.index_u32() as usize] as usize]
+}
+
+#[test]
+fn momentum_pushes_compressed_pairs_apart_and_adds_gravity() {
+    use sph_ecs::systems::momentum::{Inviscid, momentum};
+    let (mut w, a, b) = pair(1010.0, DVec2::ZERO, DVec2::ZERO);
+    w.run(momentum::<CubicSpline, Inviscid>);
+    let (aa, ab) = (acc_of(&w, a), acc_of(&w, b));
+    assert!(aa.x < 0.0 && ab.x > 0.0, "repulsion: {aa:?} {ab:?}");
+    assert!(
+        (aa.x + ab.x).abs() < 1e-9 * aa.x.abs(),
+        "equal and opposite"
+    );
+    assert!((aa.y + 9.81).abs() < 1e-12, "gravity only in y");
+}
+
+#[test]
+fn viscous_terms_damp_relative_motion() {
+    use sph_ecs::systems::momentum::{Artificial, Inviscid, Morris, PaperLaminar, momentum};
+    let closing = (DVec2::new(0.1, 0.0), DVec2::new(-0.1, 0.0));
+    let shear = (DVec2::new(0.0, 0.1), DVec2::new(0.0, -0.1));
+    for (ua, ub) in [closing, shear] {
+        let (mut w, a, _) = pair(1000.0, ua, ub);
+        w.run(momentum::<CubicSpline, Inviscid>);
+        let base = acc_of(&w, a);
+        for (name, acc) in [
+            ("laminar", {
+                w.run(momentum::<CubicSpline, PaperLaminar>);
+                acc_of(&w, a)
+            }),
+            ("morris", {
+                w.run(momentum::<CubicSpline, Morris>);
+                acc_of(&w, a)
+            }),
+        ] {
+            let extra = acc - base;
+            assert!(
+                extra.dot(ua) < 0.0,
+                "{name} opposes a's relative velocity: {extra:?}"
+            );
+        }
+    }
+    // Artificial viscosity acts on approaching pairs only. With μ = 0 in the tiny scene it needs α.
+    let mut w = TinyWorld::empty(&TinyWorld::scene(&["viscous_model=Artificial(0.1)"]));
+    let a = w.spawn(
+        Kind::Fluid,
+        DVec2::new(0.0, 0.05),
+        DVec2::new(0.1, 0.0),
+        1000.0,
+    );
+    w.spawn(
+        Kind::Fluid,
+        DVec2::new(0.01, 0.05),
+        DVec2::new(-0.1, 0.0),
+        1000.0,
+    );
+    w.gather();
+    w.run(density::density::<CubicSpline, NoDiffusion>);
+    w.run(momentum::<CubicSpline, Inviscid>);
+    let base = acc_of(&w, a);
+    w.run(momentum::<CubicSpline, Artificial>);
+    assert!((acc_of(&w, a) - base).x < 0.0, "approaching pair is slowed");
+    let mut w = TinyWorld::empty(&TinyWorld::scene(&["viscous_model=Artificial(0.1)"]));
+    let a = w.spawn(
+        Kind::Fluid,
+        DVec2::new(0.0, 0.05),
+        DVec2::new(-0.1, 0.0),
+        1000.0,
+    );
+    w.spawn(
+        Kind::Fluid,
+        DVec2::new(0.01, 0.05),
+        DVec2::new(0.1, 0.0),
+        1000.0,
+    );
+    w.gather();
+    w.run(density::density::<CubicSpline, NoDiffusion>);
+    w.run(momentum::<CubicSpline, Inviscid>);
+    let base = acc_of(&w, a);
+    w.run(momentum::<CubicSpline, Artificial>);
+    assert_eq!(acc_of(&w, a), base, "separating pair is left alone");
+}
+
+#[test]
+fn integrators_are_exact_in_free_fall() {
+    for integrator in ["integrator=Symplectic", "integrator=Verlet(50)"] {
+        let s = TinyWorld::scene(&["boundary=NoWalls", integrator]);
+        let mut w = TinyWorld::empty(&s);
+        let e = w.spawn(
+            Kind::Fluid,
+            DVec2::new(0.0, 1.0),
+            DVec2::new(0.5, 0.0),
+            1000.0,
+        );
+        let n = 40;
+        for _ in 0..n {
+            w.step();
+        }
+        let t = n as f64 * s.time_step;
+        let x = w.get::<Position>(e).0;
+        let u = w.get::<Velocity>(e).0;
+        assert!((u.y + 9.81 * t).abs() < 1e-12, "{integrator}: u = {u:?}");
+        assert!((x.x - (0.5 * t)).abs() < 1e-12, "{integrator}: x = {x:?}");
+        assert!(
+            (x.y - (1.0 - 0.5 * 9.81 * t * t)).abs() < 1e-12,
+            "{integrator}: y = {}",
+            x.y
+        );
+        assert_eq!(
+            w.get::<Density>(e).0,
+            1000.0,
+            "a lone particle keeps its density"
+        );
+    }
+}
+
+#[test]
+fn adami_walls_take_the_hydrostatic_pressure_of_the_fluid_above() {
+    use sph_ecs::systems::wall_pressure::wall_pressure;
+    let mut w = TinyWorld::empty(&TinyWorld::scene(&["boundary=Adami(2)"]));
+    let l0 = 0.01;
+    let g = 9.81;
+    let mut wall = None;
+    for i in -3..=3 {
+        for j in 0..3 {
+            let y = (j as f64 + 0.5) * l0;
+            // Fluid in hydrostatic state under a free surface at y = 0.2 m.
+            let p = 1000.0 * g * (0.2 - y);
+            let e = w.spawn(
+                Kind::Fluid,
+                DVec2::new(i as f64 * l0, y),
+                DVec2::ZERO,
+                1000.0,
+            );
+            w.world.entity_mut(e).insert(Pressure(p));
+        }
+        let e = w.spawn(
+            Kind::Wall,
+            DVec2::new(i as f64 * l0, -0.5 * l0),
+            DVec2::ZERO,
+            1000.0,
+        );
+        if i == 0 {
+            wall = Some(e);
+        }
+    }
+    w.gather();
+    w.run(wall_pressure::<CubicSpline>);
+    w.writeback();
+    let p = w.get::<Pressure>(wall.unwrap()).0;
+    let expect = 1000.0 * g * (0.2 + 0.5 * l0);
+    assert!(
+        (p - expect).abs() < 1e-6 * expect,
+        "wall p {p} vs ρ0 g depth {expect}"
+    );
+    let rho = w.get::<Density>(wall.unwrap()).0;
+    let eos = {
+        let s = w.world.resource::<SimParams>();
+        Tait {
+            rho0: s.rho0,
+            b: s.tait_b,
+            gamma: s.gamma,
+        }
+    };
+    assert!(
+        (eos.pressure(rho) - p).abs() < 1e-6 * p,
+        "density matches the EOS"
+    );
+}
+
+#[test]
+fn gather_and_writeback_round_trip_every_component() {
+    let mut w = TinyWorld::empty(&TinyWorld::scene(&[]));
+    let mut ents = Vec::new();
+    for k in 0..30 {
+        let x = DVec2::new((k * 7 % 11) as f64 * 0.013, (k * 5 % 7) as f64 * 0.011);
+        ents.push((
+            w.spawn(
+                Kind::Fluid,
+                x,
+                DVec2::new(k as f64, -(k as f64)),
+                1000.0 + k as f64,
+            ),
+            x,
+        ));
+    }
+    w.gather();
+    w.writeback();
+    for (k, (e, x)) in ents.iter().enumerate() {
+        assert_eq!(w.get::<Position>(*e).0, *x);
+        assert_eq!(w.get::<Velocity>(*e).0, DVec2::new(k as f64, -(k as f64)));
+        assert_eq!(w.get::<Density>(*e).0, 1000.0 + k as f64);
+    }
+}
