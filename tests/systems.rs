@@ -210,45 +210,27 @@ fn viscous_terms_damp_relative_motion() {
             );
         }
     }
-    // Artificial viscosity acts on approaching pairs only. With μ = 0 in the tiny scene it needs α.
-    let mut w = TinyWorld::empty(&TinyWorld::scene(&["viscous_model=Artificial(0.1)"]));
-    let a = w.spawn(
-        Kind::Fluid,
-        DVec2::new(0.0, 0.05),
-        DVec2::new(0.1, 0.0),
-        1000.0,
+    // Artificial viscosity acts on approaching pairs only (the tiny scene's μ does not matter).
+    let artificial_extra = |ua: DVec2| {
+        let mut w = TinyWorld::empty(&TinyWorld::scene(&["viscous_model=Artificial(0.1)"]));
+        let a = w.spawn(Kind::Fluid, DVec2::new(0.0, 0.05), ua, 1000.0);
+        w.spawn(Kind::Fluid, DVec2::new(0.01, 0.05), -ua, 1000.0);
+        w.gather();
+        w.run(density::density::<CubicSpline, NoDiffusion>);
+        w.run(momentum::<CubicSpline, Inviscid>);
+        let base = acc_of(&w, a);
+        w.run(momentum::<CubicSpline, Artificial>);
+        acc_of(&w, a) - base
+    };
+    assert!(
+        artificial_extra(DVec2::new(0.1, 0.0)).x < 0.0,
+        "approaching pair is slowed"
     );
-    w.spawn(
-        Kind::Fluid,
-        DVec2::new(0.01, 0.05),
-        DVec2::new(-0.1, 0.0),
-        1000.0,
+    assert_eq!(
+        artificial_extra(DVec2::new(-0.1, 0.0)),
+        DVec2::ZERO,
+        "separating pair is left alone"
     );
-    w.gather();
-    w.run(density::density::<CubicSpline, NoDiffusion>);
-    w.run(momentum::<CubicSpline, Inviscid>);
-    let base = acc_of(&w, a);
-    w.run(momentum::<CubicSpline, Artificial>);
-    assert!((acc_of(&w, a) - base).x < 0.0, "approaching pair is slowed");
-    let mut w = TinyWorld::empty(&TinyWorld::scene(&["viscous_model=Artificial(0.1)"]));
-    let a = w.spawn(
-        Kind::Fluid,
-        DVec2::new(0.0, 0.05),
-        DVec2::new(-0.1, 0.0),
-        1000.0,
-    );
-    w.spawn(
-        Kind::Fluid,
-        DVec2::new(0.01, 0.05),
-        DVec2::new(0.1, 0.0),
-        1000.0,
-    );
-    w.gather();
-    w.run(density::density::<CubicSpline, NoDiffusion>);
-    w.run(momentum::<CubicSpline, Inviscid>);
-    let base = acc_of(&w, a);
-    w.run(momentum::<CubicSpline, Artificial>);
-    assert_eq!(acc_of(&w, a), base, "separating pair is left alone");
 }
 
 #[test]

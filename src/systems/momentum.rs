@@ -44,22 +44,46 @@ impl ViscousTerm for Inviscid {
     }
 }
 
-/// The paper's laminar term: m_b (μ_a+μ_b)/(ρ_a+ρ_b)² · u_ab (r_ab·∇W)/(|r_ab|² + 0.01h²).
-/// The 0.01h² guard is not in the paper (it has none against r → 0). Fluid neighbours only: the
-/// paper's walls are slip walls, so they exert no shear.
+/// The shared part of the laminar terms: m_b 2μ/D · u_ab (r_ab·∇W)/(|r_ab|² + 0.01h²), D the
+/// density factor that distinguishes them. The 0.01h² guard keeps r → 0 finite. Fluid neighbours
+/// only: the walls are slip walls, so they exert no shear.
 #[derive(Clone, Copy, Debug)]
-pub struct PaperLaminar {
+pub struct Laminar {
     two_mu: f64,
     eta2: f64,
 }
 
-impl ViscousTerm for PaperLaminar {
-    const NAME: &'static str = "laminar (paper eq. 11)";
+impl Laminar {
     fn new(p: &SimParams) -> Self {
-        PaperLaminar {
+        Laminar {
             two_mu: 2.0 * p.viscosity,
             eta2: 0.01 * p.h * p.h,
         }
+    }
+
+    #[inline(always)]
+    fn term(
+        &self,
+        m_b: f64,
+        density_factor: f64,
+        uab: DVec2,
+        rab: DVec2,
+        r: f64,
+        grad: DVec2,
+        fluid_b: f64,
+    ) -> DVec2 {
+        uab * (fluid_b * m_b * self.two_mu / density_factor * rab.dot(grad) / (r * r + self.eta2))
+    }
+}
+
+/// The paper's laminar term, eq. (11): density factor (ρ_a+ρ_b)² (the paper has no r → 0 guard).
+#[derive(Clone, Copy, Debug)]
+pub struct PaperLaminar(Laminar);
+
+impl ViscousTerm for PaperLaminar {
+    const NAME: &'static str = "laminar (paper eq. 11)";
+    fn new(p: &SimParams) -> Self {
+        PaperLaminar(Laminar::new(p))
     }
     #[inline(always)]
     fn pair(
@@ -74,25 +98,18 @@ impl ViscousTerm for PaperLaminar {
         fluid_b: f64,
     ) -> DVec2 {
         let s = rho_a + rho_b;
-        uab * (fluid_b * m_b * self.two_mu / (s * s) * rab.dot(grad) / (r * r + self.eta2))
+        self.0.term(m_b, s * s, uab, rab, r, grad, fluid_b)
     }
 }
 
-/// Morris et al. (1997): m_b (μ_a+μ_b)/(ρ_a ρ_b) · u_ab (r_ab·∇W)/(|r_ab|² + 0.01h²), between
-/// fluid particles (slip walls).
+/// Morris et al. (1997): density factor ρ_a ρ_b.
 #[derive(Clone, Copy, Debug)]
-pub struct Morris {
-    two_mu: f64,
-    eta2: f64,
-}
+pub struct Morris(Laminar);
 
 impl ViscousTerm for Morris {
     const NAME: &'static str = "Morris laminar";
     fn new(p: &SimParams) -> Self {
-        Morris {
-            two_mu: 2.0 * p.viscosity,
-            eta2: 0.01 * p.h * p.h,
-        }
+        Morris(Laminar::new(p))
     }
     #[inline(always)]
     fn pair(
@@ -106,7 +123,7 @@ impl ViscousTerm for Morris {
         grad: DVec2,
         fluid_b: f64,
     ) -> DVec2 {
-        uab * (fluid_b * m_b * self.two_mu / (rho_a * rho_b) * rab.dot(grad) / (r * r + self.eta2))
+        self.0.term(m_b, rho_a * rho_b, uab, rab, r, grad, fluid_b)
     }
 }
 
