@@ -57,6 +57,18 @@ pub struct SimClock {
     pub step: u64,
 }
 
+/// The current time step, and how it is chosen.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct TimeStep {
+    /// Δt of the current step, s.
+    pub dt: f64,
+    /// `Some(cfl)`: Δt is chosen each step from the sound speed, the fastest particle, the
+    /// largest acceleration and the viscosity, capped at the scene's `time_step`.
+    pub adaptive: Option<f64>,
+    /// Largest fluid acceleration of the last step, m/s² (for the force limit).
+    pub max_acc: f64,
+}
+
 /// Which optional parts of the physics a scene uses; run conditions read it.
 #[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Features {
@@ -70,6 +82,8 @@ pub struct Features {
     pub adami_walls: bool,
     /// The density-threshold free-surface condition is on.
     pub free_surface: bool,
+    /// The time step is chosen every step.
+    pub adaptive_dt: bool,
 }
 
 /// The integrator stage being evaluated (a symplectic step evaluates forces twice).

@@ -101,6 +101,16 @@ pub enum ViscousModel {
     Artificial(f64),
 }
 
+/// How the time step is chosen.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Default)]
+pub enum TimeStepping {
+    /// The scene's `time_step`, constant.
+    #[default]
+    Fixed,
+    /// Each step, cfl × the tightest of the acoustic, force and viscous limits, at most `time_step`.
+    Adaptive(f64),
+}
+
 /// The time integrator.
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq, Default)]
 pub enum IntegratorChoice {
@@ -182,6 +192,9 @@ pub struct Scene {
     pub gamma: f64,
     /// Constant time step Δt, s.
     pub time_step: f64,
+    /// `Fixed` (the paper) or `Adaptive(cfl)`: Δt chosen every step, `time_step` its maximum.
+    #[serde(default)]
+    pub time_stepping: TimeStepping,
     /// Courant number of the check Δt ≤ cfl·h/C (eq. 22 uses 0.25).
     #[serde(default = "defaults::cfl")]
     pub cfl: f64,
@@ -567,6 +580,14 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
         return Err((
             "viscous_model",
             format!("the artificial viscosity α must be in [0, 1], got {a}"),
+        ));
+    }
+    if let TimeStepping::Adaptive(c) = s.time_stepping
+        && !(c.is_finite() && c > 0.0 && c <= 1.0)
+    {
+        return Err((
+            "time_stepping",
+            format!("`Adaptive(cfl)` needs 0 < cfl ≤ 1, got {c}"),
         ));
     }
     if let IntegratorChoice::Verlet(n) = s.integrator

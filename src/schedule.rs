@@ -18,7 +18,8 @@ use crate::systems::density::{DiffusionTerm, Fourtakas, MolteniColagrossi, NoDif
 use crate::systems::health::{Health, check_health};
 use crate::systems::momentum::{Artificial, Inviscid, Morris, PaperLaminar, ViscousTerm};
 use crate::systems::{
-    density, free_surface, ghosts, integrate, momentum, neighbours, wall_pressure, writeback,
+    density, free_surface, ghosts, integrate, momentum, neighbours, time_step, wall_pressure,
+    writeback,
 };
 
 /// The schedule run once per time step.
@@ -101,6 +102,8 @@ pub enum RunWhen {
     NoDiffusion,
     /// The free-surface threshold is on.
     FreeSurface,
+    /// The time step is adaptive.
+    AdaptiveDt,
     /// Not in the schedule at all, for the reason given (shown in the plan only).
     NotInScene(&'static str),
     /// The scene names this optional feature in its `features` list.
@@ -119,6 +122,7 @@ impl RunWhen {
             RunWhen::Diffusion => f.diffusion,
             RunWhen::NoDiffusion => !f.diffusion,
             RunWhen::FreeSurface => f.free_surface,
+            RunWhen::AdaptiveDt => f.adaptive_dt,
             RunWhen::NotInScene(_) => false,
             RunWhen::Feature(name) => named.has(name),
         }
@@ -137,6 +141,7 @@ impl RunWhen {
             RunWhen::Diffusion => "no density diffusion",
             RunWhen::NoDiffusion => "the δ-SPH variant runs instead",
             RunWhen::FreeSurface => "free_surface: Off",
+            RunWhen::AdaptiveDt => "time_stepping: Fixed",
             RunWhen::NotInScene(why) => why,
             RunWhen::Feature(_) => "the feature is not in the scene's `features` list",
         }
@@ -415,10 +420,17 @@ impl SphPlugin for NeighboursPlugin {
     fn build(&self, world: &mut World) {
         add_step_systems(
             world,
-            neighbours::rebuild_neighbours.in_set(StepSystems::Neighbours),
+            (
+                neighbours::rebuild_neighbours,
+                time_step::choose_time_step.run_if(RunWhen::AdaptiveDt.condition()),
+            )
+                .chain()
+                .in_set(StepSystems::Neighbours),
         );
         let what = "rebuild_neighbours (gather into cell-sorted arrays, cell = 2h)";
         plan(world).push("step", StepSystems::Neighbours, what, RunWhen::Always);
+        let what = "choose_time_step (acoustic, force and viscous limits)";
+        plan(world).push("step", StepSystems::Neighbours, what, RunWhen::AdaptiveDt);
         add_step_systems(
             world,
             run_stages.in_set(StepSystems::Stages).run_if(no_failure),

@@ -114,6 +114,7 @@ pub fn scene_features(s: &Scene, has_ghosts: bool) -> Features {
         diffusion: s.density_diffusion != Diffusion::Off,
         adami_walls: matches!(s.boundary, Boundary::Adami(_)),
         free_surface: matches!(s.free_surface, FreeSurfaceChoice::DensityThreshold(_)),
+        adaptive_dt: matches!(s.time_stepping, crate::scene::TimeStepping::Adaptive(_)),
     }
 }
 
@@ -130,6 +131,14 @@ pub fn insert_resources(
     world.insert_resource(info);
     world.insert_resource(params);
     world.insert_resource(SimClock::default());
+    world.insert_resource(crate::resources::TimeStep {
+        dt: s.time_step,
+        adaptive: match s.time_stepping {
+            crate::scene::TimeStepping::Fixed => None,
+            crate::scene::TimeStepping::Adaptive(c) => Some(c),
+        },
+        max_acc: 0.0,
+    });
     world.insert_resource(Stage::default());
     world.insert_resource(SolverArrays::default());
     world.insert_resource(GatherScratch::default());

@@ -85,6 +85,7 @@ fn plan_says_why_systems_are_skipped() {
             viscosity: false,
             diffusion: false,
             adami_walls: false,
+            adaptive_dt: false,
             free_surface: false
         }
     );
@@ -124,6 +125,7 @@ fn skipped_systems_do_not_run() {
         viscosity: true,
         diffusion: false,
         adami_walls: false,
+        adaptive_dt: false,
         free_surface: true,
     });
     let wall = w.spawn(
@@ -140,6 +142,7 @@ fn skipped_systems_do_not_run() {
         viscosity: true,
         diffusion: false,
         adami_walls: false,
+        adaptive_dt: false,
         free_surface: true,
     });
     w.step();

@@ -5,7 +5,7 @@
 use bevy_ecs::prelude::*;
 
 use crate::components::Kind;
-use crate::resources::{SimClock, SimParams, Stage};
+use crate::resources::{SimClock, SimParams, Stage, TimeStep};
 use crate::solver_arrays::SolverArrays;
 
 /// One half of the symplectic step on the arrays; advances the clock after the corrector.
@@ -67,11 +67,26 @@ pub fn symplectic(
     params: Res<SimParams>,
     stage: Res<Stage>,
     mut clock: ResMut<SimClock>,
+    mut ts: ResMut<TimeStep>,
 ) {
-    symplectic_stage(&mut arrays, params.dt, params.rho0, *stage);
+    symplectic_stage(&mut arrays, ts.dt, params.rho0, *stage);
     if *stage == Stage::Corrector {
-        clock.step += 1;
-        clock.time = clock.step as f64 * params.dt;
+        advance_clock(&mut clock, &mut ts, &arrays);
+    }
+}
+
+/// Counts the step and advances the time; records the largest fluid acceleration for the next
+/// adaptive step. A fixed step's time is step × Δt, so it does not accumulate rounding.
+fn advance_clock(clock: &mut SimClock, ts: &mut TimeStep, arrays: &SolverArrays) {
+    clock.step += 1;
+    clock.time = match ts.adaptive {
+        Some(_) => clock.time + ts.dt,
+        None => clock.step as f64 * ts.dt,
+    };
+    if ts.adaptive.is_some() {
+        ts.max_acc = (0..arrays.len())
+            .map(|i| arrays.acc[i].length() * arrays.fluid_mask[i])
+            .fold(0.0, f64::max);
     }
 }
 
@@ -148,18 +163,13 @@ pub fn verlet(
     params: Res<SimParams>,
     integrator: Res<crate::schedule::Integrator>,
     mut clock: ResMut<SimClock>,
+    mut ts: ResMut<TimeStep>,
 ) {
     let every = match *integrator {
         crate::schedule::Integrator::Verlet { euler_every } => euler_every.max(1) as u64,
         _ => 1,
     };
-    verlet_stage(
-        &mut arrays,
-        &mut hist,
-        params.dt,
-        params.rho0,
-        clock.step % every == 0,
-    );
-    clock.step += 1;
-    clock.time = clock.step as f64 * params.dt;
+    let euler = clock.step % every == 0;
+    verlet_stage(&mut arrays, &mut hist, ts.dt, params.rho0, euler);
+    advance_clock(&mut clock, &mut ts, &arrays);
 }

@@ -7,5 +7,6 @@ pub mod health;
 pub mod integrate;
 pub mod momentum;
 pub mod neighbours;
+pub mod time_step;
 pub mod wall_pressure;
 pub mod writeback;
