@@ -13,6 +13,7 @@ pub mod eos;
 pub mod kernels;
 pub mod neighbours;
 pub mod output;
+pub mod perf;
 pub mod reference;
 pub mod resources;
 pub mod run;

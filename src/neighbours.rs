@@ -25,7 +25,7 @@ pub struct CellGrid {
     ny: usize,
     /// `cell_start[c]..cell_start[c + 1]` are the sorted indices in cell `c` (row-major).
     cell_start: Vec<u32>,
-    /// Scratch: the cell of each input point.
+    /// Scratch: the cell of each input point, then its sorted slot.
     cell_of: Vec<u32>,
 }
 
@@ -81,12 +81,19 @@ impl CellGrid {
         order.clear();
         order.resize(points.len(), 0);
         // Fill with a running cursor per cell, reusing cell_start shifted by one.
-        let mut cursor: Vec<u32> = self.cell_start[..ncells].to_vec();
-        for (i, &c) in self.cell_of.iter().enumerate() {
-            let slot = &mut cursor[c as usize];
-            order[*slot as usize] = i as u32;
-            *slot += 1;
+        // cell_of[i] becomes the slot of input i (a running cursor per cell), so no cursor array
+        // is allocated.
+        for (i, c) in self.cell_of.iter_mut().enumerate() {
+            let slot = self.cell_start[*c as usize];
+            self.cell_start[*c as usize] += 1;
+            order[slot as usize] = i as u32;
+            *c = slot;
         }
+        // The cursors ended at the next cell's start: shift back to restore the starts.
+        for c in (1..=ncells).rev() {
+            self.cell_start[c] = self.cell_start[c - 1];
+        }
+        self.cell_start[0] = 0;
         Ok(())
     }
 
@@ -99,18 +106,44 @@ impl CellGrid {
         cy * self.nx + cx
     }
 
-    /// The three contiguous ranges of sorted indices that may lie within one cell size of `p`.
+    /// The centre cell of the 3×3 block searched around `p`: its own cell, clamped one cell in
+    /// from the border so the block stays inside the grid.
     #[inline(always)]
-    pub fn candidates(&self, p: DVec2) -> [Range<usize>; 3] {
+    pub fn stencil_cell(&self, p: DVec2) -> usize {
         let q = (p - self.origin) * self.inv_cell;
         let cx = (q.x as usize).clamp(1, self.nx.saturating_sub(2).max(1));
         let cy = (q.y as usize).clamp(1, self.ny.saturating_sub(2).max(1));
+        cy * self.nx + cx
+    }
+
+    /// The three contiguous ranges of sorted indices in the 3×3 block centred on cell `c`
+    /// (a value of [`CellGrid::stencil_cell`]).
+    #[inline(always)]
+    pub fn block_ranges(&self, c: usize) -> [Range<usize>; 3] {
+        let (cy, cx) = (c / self.nx, c % self.nx);
+        let ncells = self.nx * self.ny;
         let row = |y: usize| {
             let first = y * self.nx + cx - 1;
-            self.cell_start[first] as usize
-                ..self.cell_start[(first + 3).min(self.nx * self.ny)] as usize
+            self.cell_start[first] as usize..self.cell_start[(first + 3).min(ncells)] as usize
         };
         [row(cy - 1), row(cy), row((cy + 1).min(self.ny - 1))]
+    }
+
+    /// The three contiguous ranges of sorted indices that may lie within one cell size of `p`.
+    #[inline(always)]
+    pub fn candidates(&self, p: DVec2) -> [Range<usize>; 3] {
+        self.block_ranges(self.stencil_cell(p))
+    }
+
+    /// The sorted slot of each input point of the last [`CellGrid::build`] (the inverse of
+    /// `order`).
+    pub fn slot_of_input(&self) -> &[u32] {
+        &self.cell_of
+    }
+
+    /// Cell size, m.
+    pub fn cell_size(&self) -> f64 {
+        1.0 / self.inv_cell
     }
 
     /// Number of cells (for diagnostics and tests).

@@ -1,12 +1,64 @@
-//! The solver-owned copy of particle state: structure-of-arrays, sorted by cell every step.
+//! The solver-owned copy of particle state: structure-of-arrays, sorted by cell.
 //! Components stay the source of truth; the neighbour-rebuild system gathers them in here and
 //! the writeback system scatters them back, so pair loops never look entities up.
+//!
+//! Neighbours are found through Verlet lists with a skin: at a rebuild the arrays are re-sorted by
+//! cell of size support + skin and every non-ghost particle records, as one bit per candidate of
+//! its 3×3 block, which candidates lie within support + skin. The lists (and the sort) are reused
+//! while no particle has moved more than half the skin, so most steps neither sort nor search
+//! cells, and the pair loops skip the ~60 % of block candidates that are out of range without a
+//! mispredicted branch. Bits are visited in slot order, so every particle's sums run in a fixed
+//! order whatever the thread count.
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
+use rayon::prelude::*;
 
 use crate::components::Kind;
-use crate::neighbours::CellGrid;
+use crate::neighbours::{CellGrid, GridError};
+
+/// How neighbours are searched.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NeighbourMode {
+    /// Re-sort every step into cells of the kernel support and test all 3×3 block candidates.
+    Cells,
+    /// Verlet lists with a skin of this fraction of the support, kept while valid.
+    Lists {
+        /// Skin / support.
+        skin: f64,
+    },
+}
+
+impl Default for NeighbourMode {
+    fn default() -> Self {
+        NeighbourMode::Lists { skin: DEFAULT_SKIN }
+    }
+}
+
+/// The default skin as a fraction of the support; measured in docs/PERFORMANCE.md.
+pub const DEFAULT_SKIN: f64 = 0.15;
+
+/// The neighbour lists: bit masks over the candidates of each particle's 3×3 cell block.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourLists {
+    /// The largest radius the lists answer exactly (the support they were built for, plus a
+    /// rounding hair the skin margin covers), m; 0 when unbuilt.
+    radius: f64,
+    /// The support the lists were built for, m.
+    support: f64,
+    /// Largest query radius served by the cells while the lists are valid, m.
+    cell_radius: f64,
+    /// `words[word_start[a]..word_start[a + 1]]` are the bits of slot `a` (empty for ghosts).
+    word_start: Vec<u32>,
+    /// One bit per candidate, each block row starting on a new word.
+    words: Vec<u64>,
+    /// Positions at the build, by slot.
+    pos_build: Vec<DVec2>,
+    /// Rebuilds (sorts) so far.
+    pub rebuilds: u64,
+    /// Refreshes that kept the lists.
+    pub reuses: u64,
+}
 
 /// Cell-sorted particle arrays; index `i` is the same particle in every array.
 #[derive(Resource, Default, Debug)]
@@ -45,7 +97,29 @@ pub struct SolverArrays {
     pub grid: CellGrid,
     /// Slot of each entity, indexed by `Entity::index_u32()`.
     pub slot_of: Vec<u32>,
+    /// How neighbours are searched.
+    pub mode: NeighbourMode,
+    /// The neighbour lists of [`NeighbourMode::Lists`].
+    pub lists: NeighbourLists,
 }
+
+/// Reorders `v` so that `new[slot] = old[order[slot]]`; arrays of another length are left alone
+/// (the integrator's start-of-step copies are empty before its first stage).
+fn permute<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+    if v.len() == order.len() {
+        let old = std::mem::take(v);
+        v.extend(order.iter().map(|&i| old[i as usize]));
+    }
+}
+
+/// Block rows of at most 64 candidates take one mask word; longer rows take more.
+#[inline(always)]
+fn words_for(len: usize) -> usize {
+    len.div_ceil(64)
+}
+
+/// Particles per parallel task of the list build.
+const LIST_CHUNK: usize = 1024;
 
 impl SolverArrays {
     /// Number of particles.
@@ -58,11 +132,46 @@ impl SolverArrays {
         self.pos.is_empty()
     }
 
-    /// Calls `f(b, r_ab, |r_ab|)` for every particle b within `radius` of slot `a` (a included).
+    /// Calls `f(b, r_ab, |r_ab|)` for every particle b within `radius` of slot `a` (a included),
+    /// in increasing slot order.
     #[inline(always)]
     pub fn for_each_neighbour(&self, a: usize, radius: f64, mut f: impl FnMut(usize, DVec2, f64)) {
         let pa = self.pos[a];
         let r2max = radius * radius;
+        let l = &self.lists;
+        if radius <= l.radius && a + 1 < l.word_start.len() {
+            let (w0, w1) = (l.word_start[a] as usize, l.word_start[a + 1] as usize);
+            if w1 > w0 {
+                // The block the bits were recorded over: the cell of the build position.
+                let block = self
+                    .grid
+                    .block_ranges(self.grid.stencil_cell(l.pos_build[a]));
+                let mut w = w0;
+                for range in block {
+                    let mut base = range.start;
+                    while base < range.end {
+                        let mut m = l.words[w];
+                        w += 1;
+                        while m != 0 {
+                            let b = base + m.trailing_zeros() as usize;
+                            m &= m - 1;
+                            let rab = pa - self.pos[b];
+                            let r2 = rab.length_squared();
+                            if r2 < r2max {
+                                f(b, rab, r2.sqrt());
+                            }
+                        }
+                        base += 64;
+                    }
+                }
+                return;
+            }
+        }
+        debug_assert!(
+            radius <= self.lists.cell_radius || self.lists.radius == 0.0,
+            "radius {radius} m is beyond what the cells cover ({} m)",
+            self.lists.cell_radius
+        );
         for range in self.grid.candidates(pa) {
             for b in range {
                 let rab = pa - self.pos[b];
@@ -72,6 +181,149 @@ impl SolverArrays {
                 }
             }
         }
+    }
+
+    /// Makes the neighbour structure valid for pair searches up to `support` during the next step
+    /// of length `dt`: keeps it when every particle stays within half the skin of where it was at
+    /// the last rebuild (counting the predictor's half step), else re-sorts the arrays by cell and
+    /// rebuilds the lists. `force` always rebuilds. Returns whether the slots were reordered; then
+    /// [`CellGrid::slot_of_input`] maps each old slot to its new one.
+    pub fn refresh_neighbours(
+        &mut self,
+        support: f64,
+        dt: f64,
+        force: bool,
+    ) -> Result<bool, GridError> {
+        let n = self.len();
+        let skin = match self.mode {
+            NeighbourMode::Cells => 0.0,
+            NeighbourMode::Lists { skin } => skin * support,
+        };
+        if !force && skin > 0.0 && self.lists.support == support && self.lists.pos_build.len() == n
+        {
+            // Both particles of a pair may move by the half skin; keep a hair of it for rounding.
+            let half = 0.5 * skin - 1e-9 * support;
+            let (mut d2max, mut v2max) = (0.0f64, 0.0f64);
+            let mut finite = true;
+            for i in 0..n {
+                let d2 = (self.pos[i] - self.lists.pos_build[i]).length_squared();
+                let v2 = self.vel[i].length_squared();
+                finite &= d2.is_finite() && v2.is_finite();
+                d2max = d2max.max(d2);
+                v2max = v2max.max(v2);
+            }
+            if finite && d2max.sqrt() + 0.5 * dt * v2max.sqrt() <= half {
+                self.lists.reuses += 1;
+                return Ok(false);
+            }
+        }
+        self.resort(support, skin)?;
+        Ok(true)
+    }
+
+    /// Re-sorts the arrays by cell of size support + skin and rebuilds the lists.
+    fn resort(&mut self, support: f64, skin: f64) -> Result<(), GridError> {
+        let cell = support + skin;
+        let mut order = Vec::new();
+        self.grid.build(&self.pos, cell, &mut order)?;
+        permute(&mut self.entity, &order);
+        permute(&mut self.kind, &order);
+        permute(&mut self.fluid_mask, &order);
+        permute(&mut self.pos, &order);
+        permute(&mut self.vel, &order);
+        permute(&mut self.rho, &order);
+        permute(&mut self.p, &order);
+        permute(&mut self.mass, &order);
+        permute(&mut self.free_surface, &order);
+        permute(&mut self.drho, &order);
+        permute(&mut self.acc, &order);
+        permute(&mut self.pos0, &order);
+        permute(&mut self.vel0, &order);
+        permute(&mut self.rho0, &order);
+        let new_slot = self.grid.slot_of_input();
+        for g in &mut self.ghosts {
+            *g = (new_slot[g.0 as usize], new_slot[g.1 as usize]);
+        }
+        let max_index = self
+            .entity
+            .iter()
+            .map(|e| e.index_u32() as usize + 1)
+            .max()
+            .unwrap_or(0);
+        if self.slot_of.len() < max_index {
+            self.slot_of.resize(max_index, u32::MAX);
+        }
+        for (slot, e) in self.entity.iter().enumerate() {
+            self.slot_of[e.index_u32() as usize] = slot as u32;
+        }
+        self.lists.rebuilds += 1;
+        if skin > 0.0 {
+            self.build_lists(support, skin);
+        } else {
+            self.lists.radius = 0.0;
+            self.lists.support = 0.0;
+            self.lists.cell_radius = cell;
+            self.lists.word_start.clear();
+            self.lists.words.clear();
+            self.lists.pos_build.clear();
+        }
+        Ok(())
+    }
+
+    /// Records, for every non-ghost particle, which of its block candidates lie within
+    /// support + skin. Ghosts get no list (no pair loop runs over them; they fall back to cells).
+    fn build_lists(&mut self, support: f64, skin: f64) {
+        let n = self.len();
+        let l = &mut self.lists;
+        l.pos_build.clear();
+        l.pos_build.extend_from_slice(&self.pos);
+        l.word_start.clear();
+        l.word_start.reserve(n + 1);
+        let mut total = 0usize;
+        l.word_start.push(0);
+        for a in 0..n {
+            if self.kind[a] != Kind::Ghost {
+                let block = self.grid.block_ranges(self.grid.stencil_cell(self.pos[a]));
+                total += block.into_iter().map(|r| words_for(r.len())).sum::<usize>();
+            }
+            l.word_start.push(total as u32);
+        }
+        l.words.clear();
+        l.words.resize(total, 0);
+        // Disjoint word ranges per chunk of particles, so the chunks fill in parallel.
+        let mut tasks = Vec::with_capacity(n.div_ceil(LIST_CHUNK));
+        let mut rest: &mut [u64] = &mut l.words;
+        for a0 in (0..n).step_by(LIST_CHUNK) {
+            let a1 = (a0 + LIST_CHUNK).min(n);
+            let len = (l.word_start[a1] - l.word_start[a0]) as usize;
+            let (mine, tail) = rest.split_at_mut(len);
+            rest = tail;
+            tasks.push((a0, a1, mine));
+        }
+        let r2 = (support + skin) * (support + skin);
+        let (grid, pos, kind, word_start) = (&self.grid, &self.pos, &self.kind, &l.word_start);
+        tasks.into_par_iter().for_each(|(a0, a1, words)| {
+            let first = word_start[a0] as usize;
+            for a in a0..a1 {
+                if kind[a] == Kind::Ghost {
+                    continue;
+                }
+                let pa = pos[a];
+                let mut w = word_start[a] as usize - first;
+                for range in grid.block_ranges(grid.stencil_cell(pa)) {
+                    let len = range.len();
+                    for (j, b) in range.enumerate() {
+                        let hit = (pa - pos[b]).length_squared() < r2;
+                        words[w + j / 64] |= (hit as u64) << (j % 64);
+                    }
+                    w += words_for(len);
+                }
+            }
+        });
+        l.support = support;
+        // Kernels compute their support as 2/(1/h), which can differ from 2h in the last bit.
+        l.radius = support * (1.0 + 1e-10);
+        l.cell_radius = support + 0.5 * skin;
     }
 }
 

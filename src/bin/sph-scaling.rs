@@ -1,0 +1,315 @@
+//! The scaling table: throughput of the benchmark dam break (cubic spline, h = 1.4 l0, laminar
+//! viscosity) from 10k to 1M fluid particles on 1 and 2 threads, with peak memory.
+//!
+//! `cargo run --release --bin sph-scaling -- --out bench-out/` prints the table and writes
+//! `scaling.csv` and `scaling.png` (ns per particle-evaluation against particles) there.
+//! Each measurement runs in a child process of this binary, so its peak RSS is its own.
+
+use anyhow::{Context, Result, bail};
+use clap::Parser;
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::Instant;
+
+use sph_ecs::output::plot::{Series, SeriesStyle, plot_xy};
+use sph_ecs::perf::{cpu_seconds, dam_break_scene, peak_rss_bytes, per_side_for, stage_times};
+use sph_ecs::simulation::Simulation;
+use sph_ecs::solver_arrays::{NeighbourMode, SolverArrays};
+
+/// Command-line options of the scaling run.
+#[derive(Parser, Debug)]
+#[command(
+    name = "sph-scaling",
+    about = "SPH dam-break scaling table (CSV + PNG)"
+)]
+struct Args {
+    /// Output folder for scaling.csv and scaling.png.
+    #[arg(long, default_value = "bench-out")]
+    out: PathBuf,
+    /// Fluid particle counts (k and m suffixes allowed).
+    #[arg(long, value_delimiter = ',', default_value = "10k,40k,160k,640k,1m")]
+    sizes: Vec<String>,
+    /// Thread counts, one rayon pool each.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    threads: Vec<usize>,
+    /// Timed wall seconds per measurement (at least 3 steps are timed).
+    #[arg(long, default_value_t = 4.0)]
+    seconds: f64,
+    /// Untimed steps before timing.
+    #[arg(long, default_value_t = 5)]
+    warmup: usize,
+    /// Neighbour search: `lists` (default skin), `lists:SKIN` (skin / support) or `cells`.
+    #[arg(long, default_value = "lists")]
+    neighbours: String,
+    /// Instead of the table, print the best time of each stage for these fluid counts.
+    #[arg(long)]
+    stages: bool,
+    /// Repetitions of --stages.
+    #[arg(long, default_value_t = 20)]
+    reps: usize,
+    /// Internal: run one measurement (fluid per side, threads) and print its CSV row.
+    #[arg(long, num_args = 2, hide = true)]
+    child: Option<Vec<usize>>,
+}
+
+/// One measured row.
+struct Row {
+    fluid: usize,
+    particles: usize,
+    threads: usize,
+    steps: usize,
+    seconds: f64,
+    peak_rss: u64,
+}
+
+impl Row {
+    fn evals_per_s(&self) -> f64 {
+        2.0 * self.particles as f64 * self.steps as f64 / self.seconds
+    }
+    fn ns_per_eval(&self) -> f64 {
+        1e9 / self.evals_per_s()
+    }
+    fn bytes_per_particle(&self) -> f64 {
+        self.peak_rss as f64 / self.particles as f64
+    }
+}
+
+fn parse_count(s: &str) -> Result<u64> {
+    let s = s.trim().to_lowercase();
+    let (num, mul) = if let Some(n) = s.strip_suffix('k') {
+        (n, 1e3)
+    } else if let Some(n) = s.strip_suffix('m') {
+        (n, 1e6)
+    } else {
+        (s.as_str(), 1.0)
+    };
+    let v: f64 = num.parse().with_context(|| format!("bad size `{s}`"))?;
+    Ok((v * mul).round() as u64)
+}
+
+/// Runs one measurement in this process; prints `fluid,particles,threads,steps,seconds,rss`.
+fn parse_mode(s: &str) -> Result<NeighbourMode> {
+    Ok(match s {
+        "cells" => NeighbourMode::Cells,
+        "lists" => NeighbourMode::default(),
+        _ => match s.strip_prefix("lists:") {
+            Some(skin) => NeighbourMode::Lists {
+                skin: skin.parse().with_context(|| format!("bad skin `{skin}`"))?,
+            },
+            None => bail!("--neighbours must be cells, lists or lists:SKIN, got `{s}`"),
+        },
+    })
+}
+
+fn child(per_side: u32, threads: usize, args: &Args) -> Result<()> {
+    let (seconds, warmup) = (args.seconds, args.warmup);
+    let mode = parse_mode(&args.neighbours)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    pool.install(|| -> Result<()> {
+        let mut sim = Simulation::new(&dam_break_scene(per_side));
+        sim.world.resource_mut::<SolverArrays>().mode = mode;
+        for _ in 0..warmup {
+            sim.step().map_err(|f| anyhow::anyhow!("{f}"))?;
+        }
+        let cpu0 = cpu_seconds().unwrap_or(0.0);
+        let t = Instant::now();
+        let mut steps = 0;
+        let mut times = Vec::new();
+        while steps < 3 || t.elapsed().as_secs_f64() < seconds {
+            let t1 = Instant::now();
+            sim.step().map_err(|f| anyhow::anyhow!("{f}"))?;
+            times.push(t1.elapsed().as_secs_f64());
+            steps += 1;
+        }
+        times.sort_by(f64::total_cmp);
+        let secs = t.elapsed().as_secs_f64();
+        let cpu = cpu_seconds().unwrap_or(0.0) - cpu0;
+        let info = sim.info();
+        let lists = &sim.world.resource::<SolverArrays>().lists;
+        let per_eval = 1e9 / (2.0 * info.total() as f64);
+        eprintln!(
+            "rebuilds {} reuses {}; ns per particle-evaluation: cpu {:.1}, best step {:.1}, median step {:.1}",
+            lists.rebuilds,
+            lists.reuses,
+            cpu * per_eval / steps as f64,
+            times[0] * per_eval,
+            times[times.len() / 2] * per_eval,
+        );
+        println!(
+            "{},{},{},{},{},{}",
+            info.fluid,
+            info.total(),
+            threads,
+            steps,
+            secs,
+            peak_rss_bytes().unwrap_or(0)
+        );
+        Ok(())
+    })
+}
+
+/// Prints where one step's time goes, stage by stage, on one thread.
+fn stages(args: &Args) -> Result<()> {
+    let mode = parse_mode(&args.neighbours)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(*args.threads.first().unwrap_or(&1))
+        .build()?;
+    for size in &args.sizes {
+        let per_side = per_side_for(parse_count(size)?);
+        pool.install(|| -> Result<()> {
+            let mut sim = Simulation::new(&dam_break_scene(per_side));
+            sim.world.resource_mut::<SolverArrays>().mode = mode;
+            for _ in 0..args.warmup {
+                sim.step().map_err(|f| anyhow::anyhow!("{f}"))?;
+            }
+            let n = sim.info().total() as f64;
+            println!(
+                "{} fluid, {} particles, {} thread(s), {}: best of {} reps, ns per particle",
+                sim.info().fluid,
+                n,
+                pool.current_num_threads(),
+                args.neighbours,
+                args.reps
+            );
+            for (name, t) in stage_times(&mut sim, args.reps) {
+                println!("  {name:<34} {:>9.1}", t * 1e9 / n);
+            }
+            Ok(())
+        })?;
+    }
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let args = Args::parse();
+    if let Some(c) = &args.child {
+        return child(c[0] as u32, c[1], &args);
+    }
+    if args.stages {
+        return stages(&args);
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let exe = std::env::current_exe()?;
+    let mut rows = Vec::new();
+    println!(
+        "{:>9} {:>9} {:>7} {:>6} {:>14} {:>12} {:>10} {:>8} {:>8}",
+        "fluid",
+        "particles",
+        "threads",
+        "steps",
+        "p-evals/s",
+        "ns/p-eval",
+        "peak MiB",
+        "B/part",
+        "speedup"
+    );
+    for size in &args.sizes {
+        let per_side = per_side_for(parse_count(size)?);
+        let mut one_thread: Option<f64> = None;
+        for &threads in &args.threads {
+            let out = Command::new(&exe)
+                .args(["--child", &per_side.to_string(), &threads.to_string()])
+                .args(["--seconds", &args.seconds.to_string()])
+                .args(["--warmup", &args.warmup.to_string()])
+                .args(["--neighbours", &args.neighbours])
+                .output()?;
+            if !out.status.success() {
+                bail!(
+                    "measurement {size} × {threads} threads failed: {}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+            }
+            let text = String::from_utf8(out.stdout)?;
+            let f: Vec<&str> = text.trim().split(',').collect();
+            if f.len() != 6 {
+                bail!("unexpected child output `{text}`");
+            }
+            let row = Row {
+                fluid: f[0].parse()?,
+                particles: f[1].parse()?,
+                threads: f[2].parse()?,
+                steps: f[3].parse()?,
+                seconds: f[4].parse()?,
+                peak_rss: f[5].parse()?,
+            };
+            if threads == 1 {
+                one_thread = Some(row.evals_per_s());
+            }
+            let speedup = one_thread.map_or(String::from("-"), |b| {
+                format!("{:.2}", row.evals_per_s() / b)
+            });
+            println!(
+                "{:>9} {:>9} {:>7} {:>6} {:>14.4e} {:>12.1} {:>10.1} {:>8.0} {:>8}",
+                row.fluid,
+                row.particles,
+                row.threads,
+                row.steps,
+                row.evals_per_s(),
+                row.ns_per_eval(),
+                row.peak_rss as f64 / (1 << 20) as f64,
+                row.bytes_per_particle(),
+                speedup
+            );
+            rows.push(row);
+        }
+    }
+
+    let mut csv = String::from(
+        "fluid,particles,threads,steps,seconds,particle_evals_per_s,ns_per_particle_eval,peak_rss_bytes,bytes_per_particle\n",
+    );
+    for r in &rows {
+        csv.push_str(&format!(
+            "{},{},{},{},{:.6},{:.6e},{:.3},{},{:.1}\n",
+            r.fluid,
+            r.particles,
+            r.threads,
+            r.steps,
+            r.seconds,
+            r.evals_per_s(),
+            r.ns_per_eval(),
+            r.peak_rss,
+            r.bytes_per_particle()
+        ));
+    }
+    let csv_path = args.out.join("scaling.csv");
+    std::fs::write(&csv_path, csv)?;
+
+    let mut threads: Vec<usize> = rows.iter().map(|r| r.threads).collect();
+    threads.dedup();
+    threads.sort_unstable();
+    threads.dedup();
+    let labels: Vec<String> = threads.iter().map(|t| format!("{t} thread(s)")).collect();
+    let points: Vec<Vec<(f64, f64)>> = threads
+        .iter()
+        .map(|&t| {
+            rows.iter()
+                .filter(|r| r.threads == t)
+                .map(|r| (r.particles as f64, r.ns_per_eval()))
+                .collect()
+        })
+        .collect();
+    let series: Vec<Series> = labels
+        .iter()
+        .zip(&points)
+        .map(|(l, p)| Series {
+            label: l,
+            points: p,
+            style: SeriesStyle::Line,
+        })
+        .collect();
+    let png = args.out.join("scaling.png");
+    plot_xy(
+        &png,
+        "sph-ecs dam break, cubic spline h = 1.4 l0: cost per particle-evaluation",
+        "particles (fluid + boundary)",
+        "ns per particle-evaluation",
+        &series,
+        true,
+        true,
+    )?;
+    println!("wrote {} and {}", csv_path.display(), png.display());
+    Ok(())
+}
