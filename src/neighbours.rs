@@ -106,21 +106,20 @@ impl CellGrid {
         cy * self.nx + cx
     }
 
-    /// The centre cell of the 3×3 block searched around `p`: its own cell, clamped one cell in
-    /// from the border so the block stays inside the grid.
+    /// The centre cell `(cx, cy)` of the 3×3 block searched around `p`: its own cell, clamped one
+    /// cell in from the border so the block stays inside the grid.
     #[inline(always)]
-    pub fn stencil_cell(&self, p: DVec2) -> usize {
+    pub fn stencil_cell(&self, p: DVec2) -> (usize, usize) {
         let q = (p - self.origin) * self.inv_cell;
         let cx = (q.x as usize).clamp(1, self.nx.saturating_sub(2).max(1));
         let cy = (q.y as usize).clamp(1, self.ny.saturating_sub(2).max(1));
-        cy * self.nx + cx
+        (cx, cy)
     }
 
-    /// The three contiguous ranges of sorted indices in the 3×3 block centred on cell `c`
-    /// (a value of [`CellGrid::stencil_cell`]).
+    /// The three contiguous ranges of sorted indices in the 3×3 block centred on cell
+    /// `(cx, cy)` (a value of [`CellGrid::stencil_cell`]); no division, as it runs per particle.
     #[inline(always)]
-    pub fn block_ranges(&self, c: usize) -> [Range<usize>; 3] {
-        let (cy, cx) = (c / self.nx, c % self.nx);
+    pub fn block_ranges(&self, (cx, cy): (usize, usize)) -> [Range<usize>; 3] {
         let ncells = self.nx * self.ny;
         let row = |y: usize| {
             let first = y * self.nx + cx - 1;

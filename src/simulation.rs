@@ -10,6 +10,17 @@ use crate::schedule::{Integrator, Plan, SphStep};
 use crate::setup::{SetupInfo, build_world};
 use crate::systems::health::{Failure, Health};
 
+/// The order of kinds in a snapshot.
+const SNAPSHOT_ORDER: [Kind; 3] = [Kind::Fluid, Kind::Wall, Kind::Ghost];
+
+/// Never called: a new `Kind` variant stops this compiling until [`SNAPSHOT_ORDER`] lists it.
+#[allow(dead_code)]
+fn snapshot_order_is_complete(k: Kind) {
+    match k {
+        Kind::Fluid | Kind::Wall | Kind::Ghost => {}
+    }
+}
+
 /// A world built from a scene, ready to step.
 pub struct Simulation {
     /// The ECS world: particles, resources, schedules.
@@ -72,15 +83,26 @@ impl Simulation {
             &Pressure,
             &FreeSurface,
         )>();
-        let mut rows: Vec<_> = q.iter(&self.world).collect();
-        rows.sort_by_key(|r| r.0.code());
-        for (k, x, v, rho, p, fs) in rows {
-            snap.kind.push(*k);
-            snap.position.push(x.0);
-            snap.velocity.push(v.0);
-            snap.density.push(rho.0);
-            snap.pressure.push(p.0);
-            snap.free_surface.push(fs.0);
+        // One pass per kind instead of collecting and sorting rows: no scratch allocation, and
+        // the order (fluid, walls, ghosts; storage order within a kind) is the same.
+        let n = q.iter(&self.world).len();
+        snap.kind.reserve_exact(n);
+        snap.position.reserve_exact(n);
+        snap.velocity.reserve_exact(n);
+        snap.density.reserve_exact(n);
+        snap.pressure.reserve_exact(n);
+        snap.free_surface.reserve_exact(n);
+        for kind in SNAPSHOT_ORDER {
+            for (k, x, v, rho, p, fs) in q.iter(&self.world) {
+                if *k == kind {
+                    snap.kind.push(*k);
+                    snap.position.push(x.0);
+                    snap.velocity.push(v.0);
+                    snap.density.push(rho.0);
+                    snap.pressure.push(p.0);
+                    snap.free_surface.push(fs.0);
+                }
+            }
         }
         snap
     }

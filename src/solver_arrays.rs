@@ -139,46 +139,43 @@ impl SolverArrays {
         let pa = self.pos[a];
         let r2max = radius * radius;
         let l = &self.lists;
-        if radius <= l.radius && a + 1 < l.word_start.len() {
-            let (w0, w1) = (l.word_start[a] as usize, l.word_start[a + 1] as usize);
-            if w1 > w0 {
-                // The block the bits were recorded over: the cell of the build position.
-                let block = self
-                    .grid
-                    .block_ranges(self.grid.stencil_cell(l.pos_build[a]));
-                let mut w = w0;
-                for range in block {
-                    let mut base = range.start;
-                    while base < range.end {
-                        let mut m = l.words[w];
-                        w += 1;
-                        while m != 0 {
-                            let b = base + m.trailing_zeros() as usize;
-                            m &= m - 1;
-                            let rab = pa - self.pos[b];
-                            let r2 = rab.length_squared();
-                            if r2 < r2max {
-                                f(b, rab, r2.sqrt());
-                            }
-                        }
-                        base += 64;
+        let listed = radius <= l.radius
+            && a + 1 < l.word_start.len()
+            && l.word_start[a + 1] > l.word_start[a];
+        // One loop for both sources, so the closure has a single call site and is inlined: a
+        // listed particle reads its bits; otherwise every block candidate is tested.
+        let (block, mut w) = if listed {
+            // The block the bits were recorded over: the cell of the build position.
+            let c = self.grid.stencil_cell(l.pos_build[a]);
+            (self.grid.block_ranges(c), l.word_start[a] as usize)
+        } else {
+            debug_assert!(
+                radius <= l.cell_radius || l.radius == 0.0,
+                "radius {radius} m is beyond what the cells cover ({} m)",
+                l.cell_radius
+            );
+            (self.grid.candidates(pa), 0)
+        };
+        for range in block {
+            let mut base = range.start;
+            while base < range.end {
+                let mut m = if listed {
+                    l.words[w]
+                } else {
+                    let left = range.end - base;
+                    if left >= 64 { !0 } else { (1u64 << left) - 1 }
+                };
+                w += 1;
+                while m != 0 {
+                    let b = base + m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let rab = pa - self.pos[b];
+                    let r2 = rab.length_squared();
+                    if r2 < r2max {
+                        f(b, rab, r2.sqrt());
                     }
                 }
-                return;
-            }
-        }
-        debug_assert!(
-            radius <= self.lists.cell_radius || self.lists.radius == 0.0,
-            "radius {radius} m is beyond what the cells cover ({} m)",
-            self.lists.cell_radius
-        );
-        for range in self.grid.candidates(pa) {
-            for b in range {
-                let rab = pa - self.pos[b];
-                let r2 = rab.length_squared();
-                if r2 < r2max {
-                    f(b, rab, r2.sqrt());
-                }
+                base += 64;
             }
         }
     }
@@ -203,15 +200,24 @@ impl SolverArrays {
         {
             // Both particles of a pair may move by the half skin; keep a hair of it for rounding.
             let half = 0.5 * skin - 1e-9 * support;
-            let (mut d2max, mut v2max) = (0.0f64, 0.0f64);
-            let mut finite = true;
-            for i in 0..n {
-                let d2 = (self.pos[i] - self.lists.pos_build[i]).length_squared();
-                let v2 = self.vel[i].length_squared();
-                finite &= d2.is_finite() && v2.is_finite();
-                d2max = d2max.max(d2);
-                v2max = v2max.max(v2);
-            }
+            // Maxima are exact whatever the split, so the parallel check stays deterministic.
+            let (d2max, v2max, finite) = self
+                .pos
+                .par_iter()
+                .zip(&self.lists.pos_build)
+                .zip(&self.vel)
+                .with_min_len(PAR_MIN_LEN)
+                .fold(
+                    || (0.0f64, 0.0f64, true),
+                    |(d, v, ok), ((x, x0), u)| {
+                        let (d2, v2) = ((*x - *x0).length_squared(), u.length_squared());
+                        (d.max(d2), v.max(v2), ok && d2.is_finite() && v2.is_finite())
+                    },
+                )
+                .reduce(
+                    || (0.0, 0.0, true),
+                    |a, b| (a.0.max(b.0), a.1.max(b.1), a.2 && b.2),
+                );
             if finite && d2max.sqrt() + 0.5 * dt * v2max.sqrt() <= half {
                 self.lists.reuses += 1;
                 return Ok(false);

@@ -12,7 +12,9 @@ use std::process::Command;
 use std::time::Instant;
 
 use sph_ecs::output::plot::{Series, SeriesStyle, plot_xy};
-use sph_ecs::perf::{cpu_seconds, dam_break_scene, peak_rss_bytes, per_side_for, stage_times};
+use sph_ecs::perf::{
+    cpu_seconds, dam_break_scene, paper_scene, peak_rss_bytes, per_side_for, stage_times,
+};
 use sph_ecs::simulation::Simulation;
 use sph_ecs::solver_arrays::{NeighbourMode, SolverArrays};
 
@@ -110,6 +112,7 @@ fn child(per_side: u32, threads: usize, args: &Args) -> Result<()> {
     pool.install(|| -> Result<()> {
         let mut sim = Simulation::new(&dam_break_scene(per_side));
         sim.world.resource_mut::<SolverArrays>().mode = mode;
+        let rss_built = peak_rss_bytes().unwrap_or(0);
         for _ in 0..warmup {
             sim.step().map_err(|f| anyhow::anyhow!("{f}"))?;
         }
@@ -129,6 +132,10 @@ fn child(per_side: u32, threads: usize, args: &Args) -> Result<()> {
         let info = sim.info();
         let lists = &sim.world.resource::<SolverArrays>().lists;
         let per_eval = 1e9 / (2.0 * info.total() as f64);
+        eprintln!(
+            "peak RSS after building the world {:.0} B/particle",
+            rss_built as f64 / info.total() as f64
+        );
         eprintln!(
             "rebuilds {} reuses {}; ns per particle-evaluation: cpu {:.1}, best step {:.1}, median step {:.1}",
             lists.rebuilds,
@@ -157,9 +164,14 @@ fn stages(args: &Args) -> Result<()> {
         .num_threads(*args.threads.first().unwrap_or(&1))
         .build()?;
     for size in &args.sizes {
-        let per_side = per_side_for(parse_count(size)?);
+        // `paper` is scenes/dambreak.ron itself (h = 0.8 l0, 1545 particles).
+        let scene = if size == "paper" {
+            paper_scene()
+        } else {
+            dam_break_scene(per_side_for(parse_count(size)?))
+        };
         pool.install(|| -> Result<()> {
-            let mut sim = Simulation::new(&dam_break_scene(per_side));
+            let mut sim = Simulation::new(&scene);
             sim.world.resource_mut::<SolverArrays>().mode = mode;
             for _ in 0..args.warmup {
                 sim.step().map_err(|f| anyhow::anyhow!("{f}"))?;
