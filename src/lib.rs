@@ -15,6 +15,7 @@ pub mod kernels;
 pub mod neighbours;
 pub mod obstacles;
 pub mod output;
+pub mod perf;
 pub mod plugin;
 pub mod reference;
 pub mod resources;
