@@ -6,11 +6,16 @@ use std::path::PathBuf;
 use crate::run::{RunError, RunOptions, run};
 use crate::scene;
 use crate::simulation::Simulation;
+use crate::systems::health::CheckpointEvery;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Exit code for bad input (scene, arguments, output folder).
 pub const EXIT_INPUT: i32 = 2;
 /// Exit code when a health check stopped the run.
 pub const EXIT_UNSTABLE: i32 = 3;
+/// Exit code when Ctrl-C stopped the run (after a snapshot and a checkpoint): 128 + SIGINT.
+pub const EXIT_INTERRUPTED: i32 = 130;
 
 /// sph-ecs: free-surface SPH (dam breaks, sloshing) on bevy_ecs.
 #[derive(Parser, Debug)]
@@ -39,6 +44,14 @@ pub struct Cli {
     /// Overwrite results already in the output folder.
     #[arg(long)]
     pub force: bool,
+    /// Write OUT/checkpoint.sphck every N steps (500) or wall-clock interval (30s, 10m, 2h),
+    /// and at the end [default: the scene's health.checkpoint_every, else never].
+    #[arg(long, value_name = "STEPS|TIME")]
+    pub checkpoint_every: Option<CheckpointEvery>,
+    /// Continue the run from a checkpoint; the scene may change only its end, snapshots,
+    /// output interval, name and health settings.
+    #[arg(long, value_name = "CHECKPOINT")]
+    pub resume: Option<PathBuf>,
 }
 
 /// Runs the command line; returns the process exit code.
@@ -94,6 +107,23 @@ pub fn main_with_args(args: impl IntoIterator<Item = std::ffi::OsString>) -> i32
             .as_deref()
             .map(|p| loaded.resolve(p))
     });
+    // The first Ctrl-C asks the run to stop after the current step with a snapshot and a
+    // checkpoint; a second one exits at once (every file is written atomically, so nothing is
+    // left half-written).
+    let interrupt = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupt.clone();
+        if let Err(e) = ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::SeqCst) {
+                std::process::exit(EXIT_INTERRUPTED);
+            }
+            eprintln!(
+                "\ninterrupt: finishing the step, then writing a snapshot and a checkpoint (Ctrl-C again to quit now)"
+            );
+        }) {
+            eprintln!("note: Ctrl-C will not save a checkpoint: {e}");
+        }
+    }
     let opts = RunOptions {
         out: cli
             .out
@@ -103,6 +133,9 @@ pub fn main_with_args(args: impl IntoIterator<Item = std::ffi::OsString>) -> i32
         progress: true,
         reference,
         force: cli.force,
+        checkpoint_every: cli.checkpoint_every,
+        resume: cli.resume.clone(),
+        interrupt: Some(interrupt),
     };
     match pool.install(|| run(&loaded, &opts)) {
         Ok(_) => 0,
@@ -111,6 +144,7 @@ pub fn main_with_args(args: impl IntoIterator<Item = std::ffi::OsString>) -> i32
             match e {
                 RunError::Input(_) => EXIT_INPUT,
                 RunError::Unstable { .. } => EXIT_UNSTABLE,
+                RunError::Interrupted { .. } => EXIT_INTERRUPTED,
                 RunError::Io(_) | RunError::Plot(_) => 1,
             }
         }

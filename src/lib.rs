@@ -6,6 +6,7 @@
 //! integrate), kernels in [`kernels`], the equation of state in [`eos`], neighbour search in
 //! [`neighbours`], measurements in [`diagnostics`], files in [`output`].
 
+pub mod checkpoint;
 pub mod cli;
 pub mod components;
 pub mod diagnostics;

@@ -3,7 +3,11 @@
 use glam::DVec2;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
+
+use crate::checkpoint::{Checkpoint, CheckpointError, DriverState, capture, restore};
 
 use crate::components::Kind;
 use crate::diagnostics::{Sample, sample};
@@ -12,7 +16,8 @@ use crate::output::{Snapshot, csv, vtk};
 use crate::reference;
 use crate::scene::LoadedScene;
 use crate::simulation::Simulation;
-use crate::systems::health::Failure;
+use crate::solver_arrays::SolverArrays;
+use crate::systems::health::{CheckpointEvery, Failure, Health, arrays_snapshot};
 
 /// How to run.
 #[derive(Clone, Debug)]
@@ -27,15 +32,46 @@ pub struct RunOptions {
     pub reference: Option<PathBuf>,
     /// Overwrite results already in the output folder.
     pub force: bool,
+    /// Write a checkpoint this often (overrides the scene's `health.checkpoint_every`).
+    pub checkpoint_every: Option<CheckpointEvery>,
+    /// Continue from this checkpoint instead of starting at t = 0.
+    pub resume: Option<PathBuf>,
+    /// Set (by a Ctrl-C handler) to stop after the current step with a snapshot and checkpoint.
+    pub interrupt: Option<Arc<AtomicBool>>,
 }
+
+impl RunOptions {
+    /// Options for a quiet run into `out` with nothing else set.
+    pub fn quiet(out: impl Into<PathBuf>) -> Self {
+        RunOptions {
+            out: out.into(),
+            quiet: true,
+            progress: false,
+            reference: None,
+            force: false,
+            checkpoint_every: None,
+            resume: None,
+            interrupt: None,
+        }
+    }
+}
+
+/// The checkpoint file a run writes in its output folder.
+pub const CHECKPOINT_FILE: &str = "checkpoint.sphck";
 
 /// What a run did.
 #[derive(Clone, Debug)]
 pub struct RunSummary {
     /// Particles in the run.
     pub particles: usize,
-    /// Steps taken.
+    /// Steps taken by this run (after the resumed step, if any).
     pub steps: u64,
+    /// The step the run resumed from, if it did.
+    pub resumed_from: Option<u64>,
+    /// Fluid particles dropped by health checks (`health.action: Drop`), resumed ones included.
+    pub dropped: u64,
+    /// The last checkpoint written, if any.
+    pub checkpoint: Option<PathBuf>,
     /// Wall time of the stepping loop with its output, s.
     pub wall_seconds: f64,
     /// The time series.
@@ -57,13 +93,47 @@ pub enum RunError {
     #[error("{0}")]
     Plot(#[from] crate::output::plot::PlotError),
     /// A health check stopped the run.
-    #[error("the run stopped: {failure}\n  the state at the failure is in {}", .snapshot.display())]
+    #[error(
+        "the run stopped at a health check: {failure}\n  the failed state is in {}\n  the last good state (t = {last_good_time:.6} s) is in {}",
+        .snapshot.display(),
+        .last_good.display()
+    )]
     Unstable {
         /// What failed.
         failure: Failure,
         /// The snapshot written of the failed state.
         snapshot: PathBuf,
+        /// The snapshot written of the state after the last step that passed the checks.
+        last_good: PathBuf,
+        /// The time of that state, s.
+        last_good_time: f64,
     },
+    /// Ctrl-C stopped the run after a snapshot and a checkpoint.
+    #[error(
+        "interrupted at step {step} (t = {time:.6} s): the state is in {} and the checkpoint in {}; continue with --resume {}",
+        .snapshot.display(),
+        .checkpoint.display(),
+        .checkpoint.display()
+    )]
+    Interrupted {
+        /// The step reached.
+        step: u64,
+        /// Its time, s.
+        time: f64,
+        /// The snapshot written.
+        snapshot: PathBuf,
+        /// The checkpoint written.
+        checkpoint: PathBuf,
+    },
+}
+
+impl From<CheckpointError> for RunError {
+    fn from(e: CheckpointError) -> Self {
+        match e {
+            CheckpointError::Io(e) => RunError::Io(e),
+            other => RunError::Input(other.to_string()),
+        }
+    }
 }
 
 /// Files a previous run leaves; their presence means results would be overwritten.
@@ -76,17 +146,46 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
         Some(p) => Some(reference::read_xy(p).map_err(RunError::Input)?),
         None => None,
     };
-    prepare_out_dir(&opts.out, opts.force)?;
     let say = |m: String| {
         if !opts.quiet {
             eprintln!("{m}");
         }
     };
 
-    let mut sim = Simulation::new(scene);
+    let resume = match &opts.resume {
+        Some(p) => Some(Checkpoint::read(p).map_err(|e| match e {
+            CheckpointError::Io(e) => RunError::Input(e.to_string()),
+            other => RunError::Input(other.to_string()),
+        })?),
+        None => None,
+    };
+    // Resuming into the folder that holds the checkpoint continues those results.
+    let continuing = opts
+        .resume
+        .as_deref()
+        .is_some_and(|p| same_dir(p, &opts.out));
+    prepare_out_dir(&opts.out, opts.force || continuing)?;
+    for f in remove_stale_temporaries(&opts.out) {
+        say(format!(
+            "note: removed {}, left by an interrupted run",
+            f.display()
+        ));
+    }
+
+    let mut sim = match &resume {
+        Some(ck) => Simulation {
+            world: restore(scene, ck)?,
+        },
+        None => Simulation::new(scene),
+    };
+    sim.world.insert_resource(scene.health.clone());
+    if cfg!(debug_assertions) {
+        crate::systems::health::install_finite_checks(&mut sim.world);
+    }
     let info = sim.info();
     let dt = scene.time_step;
     let steps = scene.step_count();
+    let k0 = sim.clock().step;
     say(format!(
         "{}: {} particles ({} fluid, {} wall, {} ghost), l0 = {} m, h = {} m, C = {:.3} m/s, Δt = {:e} s, {} steps to t = {:.4} s (tn = {:.3})",
         scene.name,
@@ -102,6 +201,18 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
         scene.end_seconds(),
         scene.end_seconds() * scene.time_rate()
     ));
+    if resume.is_some() {
+        say(format!(
+            "resuming at step {k0} (t = {:.6} s) from {}",
+            sim.clock().time,
+            opts.resume.as_deref().unwrap_or(Path::new("")).display()
+        ));
+        if k0 > steps {
+            say(format!(
+                "note: the checkpoint is past the end of the run (step {k0} > {steps}): nothing to step"
+            ));
+        }
+    }
 
     let rate = scene.time_rate();
     let mut snap_steps: Vec<u64> = Vec::new();
@@ -119,6 +230,11 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
     snap_steps.dedup();
 
     let mut out = Outputs::new(loaded, opts, sim.info().mass);
+    if let Some(ck) = &resume {
+        out.samples = ck.driver.samples.clone();
+        out.series = ck.driver.series.clone();
+        out.bounds = ck.driver.bounds;
+    }
     let bar =
         if opts.progress && !opts.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
             let b = ProgressBar::new(steps);
@@ -128,50 +244,116 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
                 )
                 .expect("static template"),
             );
+            b.set_position(k0.min(steps));
             b
         } else {
             ProgressBar::hidden()
         };
+    let checkpoint_every = opts.checkpoint_every.or(scene.health.checkpoint_every);
+    let checkpoint_path = opts.out.join(CHECKPOINT_FILE);
+    let mut last_checkpoint: Option<PathBuf> = None;
+    let mut checkpoint_clock = Instant::now();
     let started = Instant::now();
     let every = scene.output_every as u64;
-    let mut next_snap = 0;
-    for k in 0..=steps {
-        let want_sample = k % every == 0 || k == steps;
-        let want_snap = next_snap < snap_steps.len() && snap_steps[next_snap] == k;
-        if want_sample || want_snap {
-            let snap = sim.snapshot();
-            out.samples
-                .push(sample(&snap, out.mass, scene.spacing, scene.gravity));
-            if want_snap {
-                out.write_snapshot(&snap)?;
-                next_snap += 1;
+    // Snapshots up to the resumed step were written before the checkpoint.
+    let mut next_snap = match resume {
+        Some(_) => snap_steps.partition_point(|&k| k <= k0),
+        None => 0,
+    };
+    let mut k = k0;
+    loop {
+        let resumed_here = resume.is_some() && k == k0;
+        if !resumed_here && k <= steps {
+            let want_sample = k % every == 0 || k == steps;
+            let want_snap = next_snap < snap_steps.len() && snap_steps[next_snap] == k;
+            if want_sample || want_snap {
+                let snap = sim.snapshot();
+                out.samples
+                    .push(sample(&snap, out.mass, scene.spacing, scene.gravity));
+                if want_snap {
+                    out.write_snapshot(&snap)?;
+                    next_snap += 1;
+                }
             }
         }
-        if k == steps {
+        let done = k >= steps;
+        let interrupted = opts
+            .interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::SeqCst));
+        let due = match checkpoint_every {
+            _ if resumed_here && !done => false,
+            Some(CheckpointEvery::Steps(n)) => done || (k % n == 0 && k != k0),
+            Some(CheckpointEvery::WallSeconds(s)) => {
+                done || checkpoint_clock.elapsed().as_secs_f64() >= s
+            }
+            None => false,
+        };
+        if due || interrupted {
+            let ck = capture(&mut sim.world, scene, out.driver_state())?;
+            ck.write(&checkpoint_path)?;
+            last_checkpoint = Some(checkpoint_path.clone());
+            checkpoint_clock = Instant::now();
+        }
+        if interrupted && !done {
+            bar.abandon();
+            let snap = sim.snapshot();
+            let path = opts.out.join("interrupted.vtu");
+            vtk::write_vtu(&path, &snap)?;
+            out.finish(reference.as_deref())?;
+            return Err(RunError::Interrupted {
+                step: k,
+                time: sim.clock().time,
+                snapshot: path,
+                checkpoint: checkpoint_path,
+            });
+        }
+        if done {
             break;
         }
         if let Err(failure) = sim.step() {
             bar.abandon();
-            let snap = sim.snapshot();
+            let failed_time = match &failure {
+                Failure::Particle { time, .. } => *time,
+                _ => sim.clock().time,
+            };
+            let failed = arrays_snapshot(
+                sim.world.resource::<SolverArrays>(),
+                sim.params(),
+                failed_time,
+            );
             let path = opts.out.join("failure.vtu");
-            vtk::write_vtu(&path, &snap)?;
+            vtk::write_vtu(&path, &failed)?;
+            let good = sim.snapshot();
+            let last_good = opts.out.join("last_good.vtu");
+            vtk::write_vtu(&last_good, &good)?;
             out.finish(reference.as_deref())?;
             return Err(RunError::Unstable {
                 failure,
                 snapshot: path,
+                last_good,
+                last_good_time: good.time,
             });
         }
+        for d in &sim.world.resource::<Health>().dropped_last_step {
+            say(format!("note: dropped a particle: {d}"));
+        }
+        k += 1;
         if k % 50 == 0 {
-            bar.set_position(k + 1);
+            bar.set_position(k);
             bar.set_message(format!("tn = {:.3}", sim.params().tn(sim.clock().time)));
         }
     }
     bar.finish_and_clear();
     out.finish(reference.as_deref())?;
     let wall = started.elapsed().as_secs_f64();
+    let taken = steps.saturating_sub(k0);
     let summary = RunSummary {
         particles: info.total(),
-        steps,
+        steps: taken,
+        resumed_from: resume.as_ref().map(|_| k0),
+        dropped: sim.world.resource::<Health>().dropped,
+        checkpoint: last_checkpoint,
         wall_seconds: wall,
         samples: out.samples.clone(),
         files: out.files.clone(),
@@ -179,12 +361,64 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
     say(format!(
         "done: {} particles × {} steps in {:.2} s wall = {:.3e} particle-steps/s; results in {}",
         summary.particles,
-        steps,
+        taken,
         wall,
-        summary.particles as f64 * steps as f64 / wall.max(1e-9),
+        summary.particles as f64 * taken as f64 / wall.max(1e-9),
         opts.out.display()
     ));
+    if summary.dropped > 0 {
+        say(format!(
+            "note: {} fluid particles were dropped by health checks",
+            summary.dropped
+        ));
+    }
     Ok(summary)
+}
+
+/// True when `file` lies in the folder `dir` (both resolved; false if either does not exist).
+fn same_dir(file: &Path, dir: &Path) -> bool {
+    match (
+        file.parent().map(|p| {
+            if p.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                p
+            }
+        }),
+        dir.canonicalize(),
+    ) {
+        (Some(p), Ok(d)) => p.canonicalize().is_ok_and(|p| p == d),
+        _ => false,
+    }
+}
+
+/// Removes the hidden temporaries (`.NAME.PID.tmp`) of writers that no longer run, which a
+/// kill -9 during an atomic write leaves; returns what it removed. Only where `/proc` tells
+/// which processes are alive.
+fn remove_stale_temporaries(dir: &Path) -> Vec<PathBuf> {
+    let mut removed = Vec::new();
+    if !Path::new("/proc/self").exists() {
+        return removed;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return removed;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(stem) = name.strip_prefix('.').and_then(|n| n.strip_suffix(".tmp")) else {
+            continue;
+        };
+        let Some(pid) = stem.rsplit('.').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if pid != std::process::id()
+            && !Path::new(&format!("/proc/{pid}")).exists()
+            && std::fs::remove_file(e.path()).is_ok()
+        {
+            removed.push(e.path());
+        }
+    }
+    removed
 }
 
 /// Creates the output folder, refusing to overwrite earlier results unless forced.
@@ -265,6 +499,15 @@ impl<'a> Outputs<'a> {
         self.files.push(png);
         csv::write_series(&self.dir.join("timeseries.csv"), &self.samples)?;
         Ok(())
+    }
+
+    /// What a checkpoint keeps of the outputs so a resumed run writes the same files.
+    fn driver_state(&self) -> DriverState {
+        DriverState {
+            samples: self.samples.clone(),
+            series: self.series.clone(),
+            bounds: self.bounds,
+        }
     }
 
     /// Writes the final CSV and the front figure.

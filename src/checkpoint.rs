@@ -1,0 +1,605 @@
+//! Checkpoints: the whole state between two steps, saved exactly and restored so that a resumed
+//! run is bit-identical to an uninterrupted one.
+//!
+//! Between steps the state is the particle components, their `GhostOf` links and the clock (the
+//! solver arrays and the integrator's start-of-step copies are rebuilt every step). The
+//! neighbour gather sorts particles by cell with a stable sort over the query's iteration order,
+//! and sums within a cell follow that order, so a restored world must iterate its particles in
+//! the same order: particles are saved in query order and re-inserted in that order.
+//!
+//! The file is little-endian binary: a magic, a format version, the scene's physics fingerprint,
+//! the clock, the particles (every `f64` as its bits), the driver's state (time series, snapshot
+//! list), and a 64-bit FNV-1a checksum of everything before it. Files are written atomically.
+
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+use std::path::Path;
+
+use crate::components::*;
+use crate::diagnostics::Sample;
+use crate::resources::SimClock;
+use crate::scene::Scene;
+use crate::setup::{SetupInfo, build_world};
+use crate::systems::health::Health;
+
+/// The first bytes of every checkpoint.
+pub const MAGIC: &[u8; 8] = b"SPHECKPT";
+/// The format version written; others are refused.
+pub const VERSION: u32 = 1;
+
+/// Why a checkpoint could not be written or read.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    /// Reading or writing the file failed.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// The file is not a checkpoint, is damaged, or is of another version.
+    #[error("{path}: not a usable checkpoint: {why}")]
+    Corrupt {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        why: String,
+    },
+    /// The checkpoint belongs to another scene.
+    #[error("{0}")]
+    WrongScene(String),
+    /// The world holds particle state a checkpoint would not save.
+    #[error(
+        "cannot checkpoint: particles carry the component {0}, which checkpoints do not save (add it to src/checkpoint.rs)"
+    )]
+    UnknownComponent(String),
+}
+
+/// One particle as saved.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleRecord {
+    /// Kind.
+    pub kind: Kind,
+    /// Position, m.
+    pub pos: DVec2,
+    /// Velocity, m/s.
+    pub vel: DVec2,
+    /// Density, kg/m³.
+    pub rho: f64,
+    /// Pressure, Pa.
+    pub p: f64,
+    /// Mass, kg/m.
+    pub mass: f64,
+    /// Free-surface flag.
+    pub free_surface: bool,
+    /// Index (in the saved order) of the wall particle a ghost copies.
+    pub ghost_of: Option<u32>,
+}
+
+/// The driver's state at the checkpoint, so a resumed run writes the same files.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DriverState {
+    /// Time-series rows so far.
+    pub samples: Vec<Sample>,
+    /// Snapshots written so far: (time, file name).
+    pub series: Vec<(f64, String)>,
+    /// The box of the snapshot figures, once fixed.
+    pub bounds: Option<(DVec2, DVec2)>,
+}
+
+/// A whole checkpoint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Checkpoint {
+    /// The scene's physics, as [`fingerprint`] writes it.
+    pub fingerprint: String,
+    /// The program version that wrote it.
+    pub program: String,
+    /// The clock.
+    pub clock: SimClock,
+    /// Initial particle counts and mass.
+    pub info: SetupInfo,
+    /// Fluid particles dropped by health checks so far.
+    pub dropped: u64,
+    /// Particles in query order.
+    pub particles: Vec<ParticleRecord>,
+    /// The driver's state.
+    pub driver: DriverState,
+}
+
+/// The scene with every field that does not change the computed states set to a fixed value, as
+/// text: a run may be resumed with another end, snapshots, output interval, name or health
+/// settings, but not other physics.
+pub fn fingerprint(scene: &Scene) -> String {
+    let mut s = scene.clone();
+    s.name = String::new();
+    s.description = String::new();
+    s.end = crate::scene::Time::Seconds(0.0);
+    s.snapshots.clear();
+    s.output_every = 1;
+    s.reference_data = None;
+    s.health = Default::default();
+    format!("{s:#?}")
+}
+
+/// Components every particle may carry that checkpoints save; anything else is refused.
+fn known_components(world: &World) -> Vec<Option<bevy_ecs::component::ComponentId>> {
+    vec![
+        world.component_id::<Kind>(),
+        world.component_id::<Position>(),
+        world.component_id::<Velocity>(),
+        world.component_id::<Density>(),
+        world.component_id::<Pressure>(),
+        world.component_id::<Mass>(),
+        world.component_id::<FreeSurface>(),
+        world.component_id::<GhostOf>(),
+    ]
+}
+
+/// Captures the state of a world between steps.
+pub fn capture(
+    world: &mut World,
+    scene: &Scene,
+    driver: DriverState,
+) -> Result<Checkpoint, CheckpointError> {
+    if let Some(kind) = world.component_id::<Kind>() {
+        let known = known_components(world);
+        for arch in world.archetypes().iter() {
+            if arch.is_empty() || !arch.contains(kind) {
+                continue;
+            }
+            if let Some(c) = arch
+                .components()
+                .iter()
+                .find(|c| !known.contains(&Some(**c)))
+            {
+                let name = world
+                    .components()
+                    .get_name(*c)
+                    .map_or_else(|| format!("{c:?}"), |n| n.to_string());
+                return Err(CheckpointError::UnknownComponent(name));
+            }
+        }
+    }
+    let mut q = world.query::<(
+        Entity,
+        &Kind,
+        &Position,
+        &Velocity,
+        &Density,
+        &Pressure,
+        &Mass,
+        &FreeSurface,
+        Option<&GhostOf>,
+    )>();
+    let rows: Vec<_> = q.iter(world).collect();
+    let index: std::collections::HashMap<Entity, u32> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (r.0, i as u32))
+        .collect();
+    let mut particles = Vec::with_capacity(rows.len());
+    for (_, k, x, v, rho, p, m, fs, g) in &rows {
+        let ghost_of = match g {
+            Some(g) => Some(*index.get(&g.0).ok_or_else(|| {
+                CheckpointError::UnknownComponent(
+                    "GhostOf pointing at an entity that is not a particle".into(),
+                )
+            })?),
+            None => None,
+        };
+        particles.push(ParticleRecord {
+            kind: **k,
+            pos: x.0,
+            vel: v.0,
+            rho: rho.0,
+            p: p.0,
+            mass: m.0,
+            free_surface: fs.0,
+            ghost_of,
+        });
+    }
+    Ok(Checkpoint {
+        fingerprint: fingerprint(scene),
+        program: env!("CARGO_PKG_VERSION").to_string(),
+        clock: *world.resource::<SimClock>(),
+        info: *world.resource::<SetupInfo>(),
+        dropped: world.resource::<Health>().dropped,
+        particles,
+        driver,
+    })
+}
+
+/// The first line where two fingerprints differ, for the error message.
+fn first_difference(a: &str, b: &str) -> String {
+    for (x, y) in a.lines().zip(b.lines()) {
+        if x != y {
+            return format!("checkpoint `{}`, scene `{}`", x.trim(), y.trim());
+        }
+    }
+    "the scene's structure differs".to_string()
+}
+
+/// Builds the world of `scene` holding the checkpoint's state: the same particles, in the same
+/// iteration order, with the same bits, links and clock.
+pub fn restore(scene: &Scene, ck: &Checkpoint) -> Result<World, CheckpointError> {
+    let fp = fingerprint(scene);
+    if fp != ck.fingerprint {
+        return Err(CheckpointError::WrongScene(format!(
+            "the checkpoint was written for a scene with other physics ({}); only end, snapshots, output_every, name, description, reference_data and health may change on a resume",
+            first_difference(&ck.fingerprint, &fp)
+        )));
+    }
+    // Build the scene's world for its resources and schedules, exactly as a fresh run has them,
+    // then replace its particles.
+    let mut world = build_world(scene);
+    if *world.resource::<SetupInfo>() != ck.info {
+        return Err(CheckpointError::WrongScene(format!(
+            "the scene builds {:?} but the checkpoint was written for {:?}",
+            world.resource::<SetupInfo>(),
+            ck.info
+        )));
+    }
+    let old: Vec<Entity> = world
+        .query_filtered::<Entity, With<Kind>>()
+        .iter(&world)
+        .collect();
+    for e in old {
+        world.despawn(e);
+    }
+    // Reserve every entity first so links can point forward, then insert each particle's
+    // components in saved order: each table receives its rows in that order.
+    let ids: Vec<Entity> = (0..ck.particles.len())
+        .map(|_| world.spawn_empty().id())
+        .collect();
+    for (i, r) in ck.particles.iter().enumerate() {
+        let base = (
+            r.kind,
+            Position(r.pos),
+            Velocity(r.vel),
+            Density(r.rho),
+            Pressure(r.p),
+            Mass(r.mass),
+            FreeSurface(r.free_surface),
+        );
+        let mut e = world.entity_mut(ids[i]);
+        match r.ghost_of {
+            Some(w) => {
+                let target = *ids
+                    .get(w as usize)
+                    .ok_or_else(|| CheckpointError::Corrupt {
+                        path: String::new(),
+                        why: format!("ghost {i} links to particle {w} of {}", ids.len()),
+                    })?;
+                e.insert((base, GhostOf(target)));
+            }
+            None => {
+                e.insert(base);
+            }
+        }
+    }
+    *world.resource_mut::<SimClock>() = ck.clock;
+    let mut health = world.resource_mut::<Health>();
+    health.dropped = ck.dropped;
+    health.last_good = ck.clock;
+    Ok(world)
+}
+
+/// 64-bit FNV-1a.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+struct Writer(Vec<u8>);
+
+impl Writer {
+    fn u8(&mut self, v: u8) {
+        self.0.push(v);
+    }
+    fn u32(&mut self, v: u32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f64(&mut self, v: f64) {
+        self.u64(v.to_bits());
+    }
+    fn vec2(&mut self, v: DVec2) {
+        self.f64(v.x);
+        self.f64(v.y);
+    }
+    fn str(&mut self, s: &str) {
+        self.u64(s.len() as u64);
+        self.0.extend_from_slice(s.as_bytes());
+    }
+}
+
+struct Reader<'a> {
+    b: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        if self.b.len() - self.at < n {
+            return Err(format!(
+                "truncated: needs {n} more bytes at offset {}",
+                self.at
+            ));
+        }
+        let s = &self.b[self.at..self.at + n];
+        self.at += n;
+        Ok(s)
+    }
+    fn u8(&mut self) -> Result<u8, String> {
+        Ok(self.take(1)?[0])
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(self.take(4)?.try_into().expect("4")))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().expect("8")))
+    }
+    fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_bits(self.u64()?))
+    }
+    fn vec2(&mut self) -> Result<DVec2, String> {
+        Ok(DVec2::new(self.f64()?, self.f64()?))
+    }
+    /// A count of items of at least `item` bytes each, refused if the rest cannot hold them
+    /// (so a damaged count cannot make us allocate without bound).
+    fn count(&mut self, item: usize) -> Result<usize, String> {
+        let n = self.u64()?;
+        let room = (self.b.len() - self.at) / item.max(1);
+        if n > room as u64 {
+            return Err(format!("a count of {n} at offset {} is too large", self.at));
+        }
+        Ok(n as usize)
+    }
+    fn str(&mut self) -> Result<String, String> {
+        let n = self.count(1)?;
+        String::from_utf8(self.take(n)?.to_vec()).map_err(|e| e.to_string())
+    }
+}
+
+/// Bytes of one saved particle.
+const PARTICLE_BYTES: usize = 1 + 16 + 16 + 8 + 8 + 8 + 1 + 4;
+/// Bytes of one saved time-series row.
+const SAMPLE_BYTES: usize = 9 * 8;
+
+impl Checkpoint {
+    /// The file's bytes.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut w = Writer(Vec::with_capacity(
+            128 + self.fingerprint.len() + self.particles.len() * PARTICLE_BYTES,
+        ));
+        w.0.extend_from_slice(MAGIC);
+        w.u32(VERSION);
+        w.str(&self.program);
+        w.str(&self.fingerprint);
+        w.u64(self.clock.step);
+        w.f64(self.clock.time);
+        w.u64(self.info.fluid as u64);
+        w.u64(self.info.wall as u64);
+        w.u64(self.info.ghost as u64);
+        w.f64(self.info.mass);
+        w.u64(self.dropped);
+        w.u64(self.particles.len() as u64);
+        for p in &self.particles {
+            w.u8(p.kind.code());
+            w.vec2(p.pos);
+            w.vec2(p.vel);
+            w.f64(p.rho);
+            w.f64(p.p);
+            w.f64(p.mass);
+            w.u8(p.free_surface as u8);
+            w.u32(p.ghost_of.unwrap_or(u32::MAX));
+        }
+        let d = &self.driver;
+        w.u64(d.samples.len() as u64);
+        for s in &d.samples {
+            for v in [
+                s.t,
+                s.tn,
+                s.front,
+                s.column_height,
+                s.e_kin,
+                s.e_pot,
+                s.max_speed,
+                s.rho_min,
+                s.rho_max,
+            ] {
+                w.f64(v);
+            }
+        }
+        w.u64(d.series.len() as u64);
+        for (t, f) in &d.series {
+            w.f64(*t);
+            w.str(f);
+        }
+        match d.bounds {
+            Some((lo, hi)) => {
+                w.u8(1);
+                w.vec2(lo);
+                w.vec2(hi);
+            }
+            None => w.u8(0),
+        }
+        let sum = fnv1a(&w.0);
+        w.u64(sum);
+        w.0
+    }
+
+    /// Parses a checkpoint's bytes; `path` names it in errors.
+    pub fn from_bytes(bytes: &[u8], path: &str) -> Result<Checkpoint, CheckpointError> {
+        let corrupt = |why: String| CheckpointError::Corrupt {
+            path: path.to_string(),
+            why,
+        };
+        if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+            return Err(corrupt(
+                "it does not start with the checkpoint magic".into(),
+            ));
+        }
+        if bytes.len() < MAGIC.len() + 12 {
+            return Err(corrupt("truncated".into()));
+        }
+        let (body, sum) = bytes.split_at(bytes.len() - 8);
+        let mut r = Reader {
+            b: body,
+            at: MAGIC.len(),
+        };
+        let version = r.u32().map_err(corrupt)?;
+        if version != VERSION {
+            return Err(corrupt(format!(
+                "format version {version}; this program reads version {VERSION}"
+            )));
+        }
+        if fnv1a(body) != u64::from_le_bytes(sum.try_into().expect("8")) {
+            return Err(corrupt(
+                "the checksum does not match (damaged or truncated)".into(),
+            ));
+        }
+        Self::parse_body(&mut r).map_err(corrupt)
+    }
+
+    fn parse_body(r: &mut Reader) -> Result<Checkpoint, String> {
+        let program = r.str()?;
+        let fingerprint = r.str()?;
+        let clock = SimClock {
+            step: r.u64()?,
+            time: r.f64()?,
+        };
+        let info = SetupInfo {
+            fluid: r.u64()? as usize,
+            wall: r.u64()? as usize,
+            ghost: r.u64()? as usize,
+            mass: r.f64()?,
+        };
+        let dropped = r.u64()?;
+        let n = r.count(PARTICLE_BYTES)?;
+        let mut particles = Vec::with_capacity(n);
+        for i in 0..n {
+            let kind = match r.u8()? {
+                0 => Kind::Fluid,
+                1 => Kind::Wall,
+                2 => Kind::Ghost,
+                k => return Err(format!("particle {i} has the unknown kind {k}")),
+            };
+            let pos = r.vec2()?;
+            let vel = r.vec2()?;
+            let rho = r.f64()?;
+            let p = r.f64()?;
+            let mass = r.f64()?;
+            let free_surface = r.u8()? != 0;
+            let g = r.u32()?;
+            let ghost_of = if g == u32::MAX {
+                None
+            } else if (g as usize) < n {
+                Some(g)
+            } else {
+                return Err(format!("particle {i} links to particle {g} of {n}"));
+            };
+            particles.push(ParticleRecord {
+                kind,
+                pos,
+                vel,
+                rho,
+                p,
+                mass,
+                free_surface,
+                ghost_of,
+            });
+        }
+        let ns = r.count(SAMPLE_BYTES)?;
+        let mut samples = Vec::with_capacity(ns);
+        for _ in 0..ns {
+            let mut v = [0.0; 9];
+            for x in &mut v {
+                *x = r.f64()?;
+            }
+            samples.push(Sample {
+                t: v[0],
+                tn: v[1],
+                front: v[2],
+                column_height: v[3],
+                e_kin: v[4],
+                e_pot: v[5],
+                max_speed: v[6],
+                rho_min: v[7],
+                rho_max: v[8],
+            });
+        }
+        let nf = r.count(16)?;
+        let mut series = Vec::with_capacity(nf);
+        for _ in 0..nf {
+            let t = r.f64()?;
+            series.push((t, r.str()?));
+        }
+        let bounds = match r.u8()? {
+            0 => None,
+            _ => Some((r.vec2()?, r.vec2()?)),
+        };
+        if r.at != r.b.len() {
+            return Err(format!("{} unexpected bytes at the end", r.b.len() - r.at));
+        }
+        Ok(Checkpoint {
+            fingerprint,
+            program,
+            clock,
+            info,
+            dropped,
+            particles,
+            driver: DriverState {
+                samples,
+                series,
+                bounds,
+            },
+        })
+    }
+
+    /// Writes the checkpoint atomically: a kill at any moment leaves the previous file whole.
+    pub fn write(&self, path: &Path) -> Result<(), CheckpointError> {
+        crate::output::atomic::write_bytes_atomic(path, &self.to_bytes())?;
+        Ok(())
+    }
+
+    /// Reads a checkpoint file.
+    pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
+        let bytes = std::fs::read(path).map_err(|e| {
+            std::io::Error::new(
+                e.kind(),
+                format!("cannot read the checkpoint {}: {e}", path.display()),
+            )
+        })?;
+        Self::from_bytes(&bytes, &path.display().to_string())
+    }
+}
+
+/// A hash of every particle's state (in query order, all bits) and the clock, for comparing runs.
+pub fn state_hash(world: &mut World) -> u64 {
+    let mut w = Writer(Vec::new());
+    let clock = *world.resource::<SimClock>();
+    w.u64(clock.step);
+    w.f64(clock.time);
+    let mut q = world.query::<(
+        &Kind,
+        &Position,
+        &Velocity,
+        &Density,
+        &Pressure,
+        &Mass,
+        &FreeSurface,
+    )>();
+    for (k, x, v, rho, p, m, fs) in q.iter(world) {
+        w.u8(k.code());
+        w.vec2(x.0);
+        w.vec2(v.0);
+        w.f64(rho.0);
+        w.f64(p.0);
+        w.f64(m.0);
+        w.u8(fs.0 as u8);
+    }
+    fnv1a(&w.0)
+}
