@@ -374,10 +374,11 @@ impl Scene {
         let (nx, ny) = self.column_cells();
         let boundary = match self.boundary {
             Boundary::GhostRows(rows) => {
-                let per_row = (self.tank.length / self.spacing) as u64
-                    + 2 * (self.tank.height / self.spacing) as u64
-                    + 1;
-                (rows as u64 + 1) * (per_row + 2 * rows as u64)
+                // Saturating: a huge tank must be refused, not wrap around to a small count.
+                let per_row = ((self.tank.length / self.spacing) as u64)
+                    .saturating_add(((self.tank.height / self.spacing) as u64).saturating_mul(2))
+                    .saturating_add(1);
+                (rows as u64 + 1).saturating_mul(per_row.saturating_add(2 * rows as u64))
             }
             Boundary::NoWalls => 0,
         };

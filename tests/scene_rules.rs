@@ -313,3 +313,16 @@ fn a_rule_broken_by_a_set_names_the_set() {
         "x.ron: in --set gamma=0.5: `gamma` must be between 1 and 10, got 0.5"
     );
 }
+
+#[test]
+fn a_tank_too_long_to_count_is_refused_not_wrapped() {
+    // 1e300 m / l0 saturates the particle count; it used to overflow and wrap to a small count,
+    // pass the check, and then panic (capacity overflow) while spawning the walls.
+    let text = dambreak().replace("length: 0.5", "length: 1e300");
+    let e = parse(&text, Path::new("x.ron"), &[]).unwrap_err();
+    assert!(
+        e.message
+            .starts_with(&format!("the scene asks for about {} particles", u64::MAX)),
+        "{e}"
+    );
+}
