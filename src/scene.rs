@@ -456,9 +456,10 @@ impl Scene {
     pub fn particle_estimate(&self) -> u64 {
         let (nx, ny) = self.column_cells();
         let layers = self.boundary.layers() as u64;
-        let per_layer = (self.tank.length / self.spacing) as u64
-            + 2 * (self.tank.height / self.spacing) as u64
-            + 1;
+        // Saturating: a huge tank must be refused, not wrap around to a small count.
+        let per_layer = ((self.tank.length / self.spacing) as u64)
+            .saturating_add(((self.tank.height / self.spacing) as u64).saturating_mul(2))
+            .saturating_add(1);
         let boundary = layers.saturating_mul(per_layer.saturating_add(2 * layers));
         nx.saturating_mul(ny).saturating_add(boundary)
     }

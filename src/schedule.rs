@@ -493,7 +493,7 @@ impl SphPlugin for WritebackPlugin {
             (check_health, writeback::writeback)
                 .chain()
                 .in_set(StepSystems::Writeback)
-                .run_if(no_failure),
+                .distributive_run_if(no_failure),
         );
         plan(world).push(
             "step",

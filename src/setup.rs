@@ -100,6 +100,9 @@ pub fn build_world(s: &Scene) -> World {
     let info = spawn_particles(&mut world, s, &params);
     let features = scene_features(s, info.ghost > 0);
     insert_resources(&mut world, s, params, features, info);
+    // Debug builds check every component stays finite after each set, naming where it broke.
+    #[cfg(debug_assertions)]
+    crate::systems::health::install_finite_checks(&mut world);
     world
 }
 
@@ -143,6 +146,7 @@ pub fn insert_resources(
     world.insert_resource(SolverArrays::default());
     world.insert_resource(GatherScratch::default());
     world.insert_resource(Health::default());
+    world.insert_resource(s.health.clone());
     let integrator = match s.integrator {
         IntegratorChoice::Symplectic => Integrator::Symplectic,
         IntegratorChoice::Verlet(n) => Integrator::Verlet { euler_every: n },

@@ -132,6 +132,37 @@ impl SolverArrays {
         self.pos.is_empty()
     }
 
+    /// Where slot `slot` was when the neighbour lists were last built, if they are built.
+    pub fn build_position(&self, slot: usize) -> Option<DVec2> {
+        self.lists.pos_build.get(slot).copied()
+    }
+
+    /// Rebuilds the grid and the lists as they were built from `pos_build` (by slot), keeping
+    /// the slot order, which must already be sorted by those positions: a checkpoint's layout.
+    pub fn restore_lists(&mut self, pos_build: &[DVec2], support: f64) -> Result<(), String> {
+        let skin = match self.mode {
+            NeighbourMode::Cells => return Ok(()),
+            NeighbourMode::Lists { skin } => skin * support,
+        };
+        if pos_build.len() != self.len() {
+            return Err("the saved build positions do not match the particles".into());
+        }
+        let now = std::mem::replace(&mut self.pos, pos_build.to_vec());
+        self.resort(support, skin).map_err(|e| e.to_string())?;
+        let identity = self
+            .grid
+            .slot_of_input()
+            .iter()
+            .enumerate()
+            .all(|(i, &s)| s as usize == i);
+        self.pos = now;
+        if identity {
+            Ok(())
+        } else {
+            Err("the saved slots are not in cell order of their build positions".into())
+        }
+    }
+
     /// Calls `f(b, r_ab, |r_ab|)` for every particle b within `radius` of slot `a` (a included),
     /// in increasing slot order.
     #[inline(always)]

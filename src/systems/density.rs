@@ -129,7 +129,8 @@ impl DiffusionTerm for Fourtakas {
         // (the powf tripled the density loop's cost).
         let x = self.k * (y_b - y_a);
         let depth = self.depth - 0.5 * (y_a + y_b);
-        let hydro = self.rho0 * self.inv_gamma * x * (1.0 + (self.inv_gamma - 1.0) * self.k * depth);
+        let hydro =
+            self.rho0 * self.inv_gamma * x * (1.0 + (self.inv_gamma - 1.0) * self.k * depth);
         (rho_a - rho_b - hydro) * laplacian_weight(self.coef, self.eta2, vol_b, rab, r, grad)
     }
 }
@@ -224,19 +225,32 @@ mod tests {
             depth: 0.1,
             domain: (DVec2::ZERO, DVec2::ONE),
         };
-        let eos = Tait { rho0: p.rho0, b: p.tait_b, gamma: p.gamma };
+        let eos = Tait {
+            rho0: p.rho0,
+            b: p.tait_b,
+            gamma: p.gamma,
+        };
         let f = Fourtakas::new(&p);
         let m = MolteniColagrossi::new(&p);
         // Two particles one spacing apart vertically, both at their hydrostatic density.
         let (ya, yb) = (0.05, 0.05 + p.spacing);
-        let (ra, rb) = (eos.hydrostatic_density(0.1 - ya, 9.81), eos.hydrostatic_density(0.1 - yb, 9.81));
+        let (ra, rb) = (
+            eos.hydrostatic_density(0.1 - ya, 9.81),
+            eos.hydrostatic_density(0.1 - yb, 9.81),
+        );
         let rab = DVec2::new(0.0, ya - yb);
         let grad = crate::kernels::WendlandC2::new(p.h).grad(rab, rab.length());
         let mol = m.pair(ra, rb, ya, yb, 1e-3 * 0.025, rab, rab.length(), grad);
         let fou = f.pair(ra, rb, ya, yb, 1e-3 * 0.025, rab, rab.length(), grad);
-        assert!(mol.abs() > 0.0, "Molteni–Colagrossi diffuses the hydrostatic gradient");
+        assert!(
+            mol.abs() > 0.0,
+            "Molteni–Colagrossi diffuses the hydrostatic gradient"
+        );
         // What is left is the expansion's second-order error, (k d)² ~ 3e-4 at this depth.
-        assert!(fou.abs() < 1e-3 * mol.abs(), "Fourtakas leaves it: {fou} vs {mol}");
+        assert!(
+            fou.abs() < 1e-3 * mol.abs(),
+            "Fourtakas leaves it: {fou} vs {mol}"
+        );
         // Both smooth a dynamic bump: the denser particle loses density.
         let bump = f.pair(ra + 1.0, rb, ya, yb, 1e-3 * 0.025, rab, rab.length(), grad);
         assert!(bump < 0.0);

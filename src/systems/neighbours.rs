@@ -146,3 +146,78 @@ fn gather_in_storage_order(a: &mut SolverArrays, scratch: &mut GatherScratch, q:
     scratch.rank.clear();
     scratch.rank.extend(0..a.len() as u32);
 }
+
+/// Fills the solver arrays from the components in a given slot order (a checkpoint's), with the
+/// neighbour lists rebuilt from `pos_build` when given, so the next gather continues that layout.
+pub fn restore_layout(
+    world: &mut World,
+    slot_entities: &[Entity],
+    pos_build: Option<&[DVec2]>,
+) -> Result<(), String> {
+    let support = world.resource::<SimParams>().support();
+    let mut arrays = std::mem::take(&mut *world.resource_mut::<SolverArrays>());
+    let a = &mut arrays;
+    let n = slot_entities.len();
+    for v in [
+        &mut a.rho,
+        &mut a.p,
+        &mut a.mass,
+        &mut a.fluid_mask,
+        &mut a.drho,
+    ] {
+        v.clear();
+    }
+    a.entity.clear();
+    a.kind.clear();
+    a.pos.clear();
+    a.vel.clear();
+    a.free_surface.clear();
+    a.acc.clear();
+    for &e in slot_entities {
+        let get = |w: &World| -> Option<(Kind, DVec2, DVec2, f64, f64, f64, bool)> {
+            Some((
+                *w.get::<Kind>(e)?,
+                w.get::<Position>(e)?.0,
+                w.get::<Velocity>(e)?.0,
+                w.get::<Density>(e)?.0,
+                w.get::<Pressure>(e)?.0,
+                w.get::<Mass>(e)?.0,
+                w.get::<FreeSurface>(e)?.0,
+            ))
+        };
+        let (k, x, v, rho, p, m, fs) = get(world).ok_or("a saved slot names no particle")?;
+        a.entity.push(e);
+        a.kind.push(k);
+        a.fluid_mask.push(if k == Kind::Fluid { 1.0 } else { 0.0 });
+        a.pos.push(x);
+        a.vel.push(v);
+        a.rho.push(rho);
+        a.p.push(p);
+        a.mass.push(m);
+        a.free_surface.push(fs);
+    }
+    a.drho.resize(n, 0.0);
+    a.acc.resize(n, DVec2::ZERO);
+    let max_index = slot_entities
+        .iter()
+        .map(|e| e.index_u32() as usize + 1)
+        .max()
+        .unwrap_or(0);
+    a.slot_of.clear();
+    a.slot_of.resize(max_index, u32::MAX);
+    for (s, e) in slot_entities.iter().enumerate() {
+        a.slot_of[e.index_u32() as usize] = s as u32;
+    }
+    if let Some(pb) = pos_build {
+        a.restore_lists(pb, support)?;
+    }
+    // The gather's rank maps the query's order to the slots.
+    let mut q = world.query::<(Entity, &Kind)>();
+    let rank: Vec<u32> = q
+        .iter(world)
+        .map(|(e, _)| arrays.slot_of[e.index_u32() as usize])
+        .collect();
+    world.resource_mut::<GatherScratch>().rank = rank;
+    *world.resource_mut::<SolverArrays>() = arrays;
+    Ok(())
+}
