@@ -24,3 +24,4 @@ pub mod simulation;
 pub mod solver_arrays;
 pub mod systems;
 pub mod testing;
+pub mod validate;

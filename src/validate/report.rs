@@ -1,0 +1,590 @@
+//! Runs the cases the options ask for and writes report.md with its tables and PNG figures.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::dambreak::{self, DamResult, Reference, Z_MAX};
+use super::metrics::{curve_rms, first_reach, observed_order};
+use super::still_tank::{self, TankResult};
+use super::{Options, presets};
+use crate::output::plot::{Series, SeriesStyle, plot_xy};
+
+/// Resolutions and times of one validation run.
+struct Plan {
+    square: Vec<u32>,
+    two_to_one: Vec<u32>,
+    tank: Vec<u32>,
+    tank_times: Vec<f64>,
+}
+
+impl Plan {
+    fn new(o: &Options) -> Self {
+        let mut square = vec![20, 40, 80];
+        if o.full {
+            square.push(160);
+        }
+        Plan {
+            square,
+            two_to_one: if o.quick {
+                vec![20, 40]
+            } else {
+                vec![20, 40, 80]
+            },
+            tank: vec![10, 20, 40],
+            tank_times: if o.quick { vec![2.0] } else { vec![2.0, 10.0] },
+        }
+    }
+}
+
+/// An owned plot series.
+struct Curve {
+    label: String,
+    points: Vec<(f64, f64)>,
+    style: SeriesStyle,
+}
+
+impl Curve {
+    fn line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Curve {
+            label: label.into(),
+            points,
+            style: SeriesStyle::Line,
+        }
+    }
+    fn markers(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Curve {
+            label: label.into(),
+            points,
+            style: SeriesStyle::Markers,
+        }
+    }
+}
+
+/// Draws `curves` into `dir/name`; returns the Markdown image line.
+fn figure(
+    dir: &Path,
+    name: &str,
+    title: &str,
+    axes: (&str, &str),
+    curves: &[Curve],
+    log: (bool, bool),
+) -> Result<String, String> {
+    let series: Vec<Series> = curves
+        .iter()
+        .map(|c| Series {
+            label: &c.label,
+            points: &c.points,
+            style: c.style,
+        })
+        .collect();
+    plot_xy(
+        &dir.join(name),
+        title,
+        axes.0,
+        axes.1,
+        &series,
+        log.0,
+        log.1,
+    )
+    .map_err(|e| format!("{name}: {e}"))?;
+    Ok(format!("![{title}]({name})\n"))
+}
+
+/// A number for a table, or "–" when missing.
+fn f(v: Option<f64>, digits: usize) -> String {
+    match v {
+        Some(v) if v.is_finite() => format!("{v:.digits$}"),
+        _ => "–".to_string(),
+    }
+}
+
+/// Scientific notation for a table.
+fn e(v: Option<f64>) -> String {
+    match v {
+        Some(v) if v.is_finite() => format!("{v:.2e}"),
+        _ => "–".to_string(),
+    }
+}
+
+/// Front RMS against a reference front over T from 0 to where the reference reaches Z_MAX.
+fn against_reference(run: &DamResult, reference: &DamResult) -> Option<f64> {
+    let t1 = first_reach(&reference.front, Z_MAX)?;
+    curve_rms(&run.front, &reference.front, 0.0, t1, 200)
+}
+
+/// The dam-break table: one row per run.
+fn dam_table(runs: &[DamResult], reference: Option<&DamResult>) -> String {
+    let mut s = String::from(
+        "| preset | a/l0 | particles | steps | wall s | front RMS raw | front RMS shifted (shift T) | front vs converged | height RMS raw | height RMS shifted (shift τ) | max (E−E0)/E0 | E_end/E0 | fluid count start → end | stopped |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in runs {
+        let vs = reference
+            .filter(|x| !(x.preset == r.preset && x.cells == r.cells))
+            .and_then(|x| against_reference(r, x));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.1} | {} | {} ({}) | {} | {} | {} ({}) | {} | {} | {} → {} | {} |",
+            r.preset,
+            r.cells,
+            r.record.particles,
+            r.record.steps,
+            r.record.wall,
+            f(r.front_raw, 3),
+            f(r.front_shift.map(|x| x.1), 3),
+            f(r.front_shift.map(|x| x.0), 3),
+            f(vs, 3),
+            f(r.height_raw, 3),
+            f(r.height_shift.map(|x| x.1), 3),
+            f(r.height_shift.map(|x| x.0), 3),
+            e(Some(r.energy_growth())),
+            f(Some(r.energy_end()), 4),
+            r.record.fluid,
+            r.record.fluid_end,
+            r.record.failure.as_deref().unwrap_or("no"),
+        );
+    }
+    s
+}
+
+/// The still-tank table: one row per run and measuring time.
+fn tank_table(runs: &[TankResult]) -> String {
+    let mut s = String::from(
+        "| preset | H/l0 | particles | wall s | t s | p L2 error | bottom p / ρ0gH | max abs(u)/sqrt(gH) | surface drift mm | stopped |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in runs {
+        for a in &r.at {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {:.1} | {:.1} | {} | {} | {} | {} | {} |",
+                r.preset,
+                r.cells,
+                r.record.particles,
+                r.record.wall,
+                a.t,
+                e(Some(a.p_l2)),
+                f(Some(a.p_bottom_ratio), 4),
+                e(Some(a.max_speed)),
+                f(Some(a.surface_drift * 1e3), 2),
+                r.record.failure.as_deref().unwrap_or("no"),
+            );
+        }
+        if r.at.is_empty() {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {:.1} | – | – | – | – | – | {} |",
+                r.preset,
+                r.cells,
+                r.record.particles,
+                r.record.wall,
+                r.record.failure.as_deref().unwrap_or("no"),
+            );
+        }
+    }
+    s
+}
+
+/// Front curves of all runs of one column, plus the experiment.
+fn front_figures(
+    dir: &Path,
+    tag: &str,
+    runs: &[DamResult],
+    reference: &Reference,
+) -> Result<String, String> {
+    let mut md = String::new();
+    let t_axis = if reference.n2 == 1 {
+        "T = t·√(g/a)"
+    } else {
+        "T = t·√(2g/a)"
+    };
+    let mut fronts: Vec<Curve> = runs
+        .iter()
+        .map(|r| Curve::line(format!("{} a/l0={}", r.preset, r.cells), r.front.clone()))
+        .collect();
+    fronts.push(Curve::markers(
+        "Martin & Moyce 1952",
+        reference.front.clone(),
+    ));
+    md += &figure(
+        dir,
+        &format!("front_{tag}.png"),
+        &format!("surge front, n² = {}", reference.n2),
+        (t_axis, "Z = x/a"),
+        &fronts,
+        (false, false),
+    )?;
+    let mut heights: Vec<Curve> = runs
+        .iter()
+        .map(|r| Curve::line(format!("{} a/l0={}", r.preset, r.cells), r.height.clone()))
+        .collect();
+    heights.push(Curve::markers(
+        "Martin & Moyce 1952",
+        reference.height.clone(),
+    ));
+    md += &figure(
+        dir,
+        &format!("height_{tag}.png"),
+        &format!("residual column height, n² = {}", reference.n2),
+        ("τ = t·√(g/a)", "H = η/(n² a)"),
+        &heights,
+        (false, false),
+    )?;
+    Ok(md)
+}
+
+/// Runs every case of the plan and writes the report; returns the report's path.
+pub fn build(o: &Options) -> Result<PathBuf, String> {
+    if o.sweep {
+        let ref1 = Reference::load(&o.root, 1)?;
+        let md = format!(
+            "# sph-ecs: modern-preset candidates\n{}",
+            sweep_section(o, &ref1)?
+        );
+        let path = o.out.join("sweep.md");
+        crate::output::atomic::write_bytes_atomic(&path, md.as_bytes())
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        return Ok(path);
+    }
+    let plan = Plan::new(o);
+    let dir = &o.out;
+    let presets = presets();
+    let mut md = String::new();
+    let mode = if o.full {
+        "--full"
+    } else if o.quick {
+        "--quick"
+    } else {
+        "default"
+    };
+    let threads = rayon::current_num_threads();
+    let _ = writeln!(
+        md,
+        "# sph-ecs validation report\n\nMode: {mode}; {threads} worker threads. Generated by `cargo run --release --bin sph-validate -- --out {}{}`.\nEvery number below was measured by this run; wall times are for the stepping loop with its sampling.\n",
+        dir.display(),
+        if mode == "default" {
+            String::new()
+        } else {
+            format!(" {mode}")
+        }
+    );
+
+    // 1, 2. Dam breaks.
+    let ref1 = Reference::load(&o.root, 1)?;
+    let ref2 = Reference::load(&o.root, 2)?;
+    eprintln!("dam break, square column (n² = 1)");
+    let mut square = Vec::new();
+    for p in &presets {
+        for &c in &plan.square {
+            square.push(dambreak::run(&o.root, p, &ref1, c)?);
+        }
+    }
+    // The converged reference: the finest run of the modern preset.
+    let finest = square
+        .iter()
+        .filter(|r| r.preset == "modern")
+        .max_by_key(|r| r.cells)
+        .cloned();
+    let _ = writeln!(
+        md,
+        "## 1. Dam break, square column (n² = 1) against Martin & Moyce (1952)\n\nColumn a = H = 0.1 m in a 0.5 m × 0.3 m tank. Front: T = t·√(g/a), Z = x/a, RMS in Z over the {} experimental points with Z ≤ {Z_MAX}; height: τ = t·√(g/a), H = η/a, RMS over the {} points with 0 < τ ≤ {}. \"Shifted\" is the RMS after the best delay of the simulation (positive: the simulation runs ahead; the experiment's gate took time to lift). \"Front vs converged\" is the RMS of Z against the finest modern run (a/l0 = {}) over T from 0 to where that run reaches Z = {Z_MAX}. Mass: every particle keeps one mass, so the fluid mass is the fluid count times M and is exact while no particle is lost; the count is shown.\n",
+        ref1.front.len(),
+        ref1.height.len(),
+        dambreak::TAU_END,
+        finest.as_ref().map_or(0, |r| r.cells)
+    );
+    md += &dam_table(&square, finest.as_ref());
+    md += "\n";
+    md += &front_figures(dir, "n2_1", &square, &ref1)?;
+
+    eprintln!("dam break, 2:1 column (n² = 2)");
+    let mut tall = Vec::new();
+    for p in &presets {
+        for &c in &plan.two_to_one {
+            tall.push(dambreak::run(&o.root, p, &ref2, c)?);
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\n## 2. Dam break, 2:1 column (n² = 2)\n\nColumn a = 0.1 m wide, 0.2 m tall, tank 0.5 m × 0.4 m; C follows the preset's rule with H = 0.2 m. Front: T = t·√(2g/a), Z = x/a ({} points with Z ≤ {Z_MAX}); height: τ = t·√(g/a), H = η/(2a) ({} points with τ ≤ {}), as the data files' headers say. \"Front vs converged\" is against the finest modern 2:1 run.\n",
+        ref2.front.len(),
+        ref2.height.len(),
+        dambreak::TAU_END
+    );
+    let finest2 = tall
+        .iter()
+        .filter(|r| r.preset == "modern")
+        .max_by_key(|r| r.cells)
+        .cloned();
+    md += &dam_table(&tall, finest2.as_ref());
+    md += "\n";
+    md += &front_figures(dir, "n2_2", &tall, &ref2)?;
+
+    // 3. Still tank.
+    eprintln!("still tank");
+    let mut tanks = Vec::new();
+    for p in &presets {
+        for &c in &plan.tank {
+            // The long run only at the middle resolution: it is the expensive one.
+            let times: Vec<f64> = if c == 20 {
+                plan.tank_times.clone()
+            } else {
+                vec![plan.tank_times[0]]
+            };
+            tanks.push(still_tank::run(&o.root, p, c, &times)?);
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\n## 3. Still tank\n\nWater H = 0.1 m deep filling a 0.1 m tank, started hydrostatic, gravity on from t = 0. p L2 error = √(Σ(p − ρ0g(H−y))²/Σ(ρ0g(H−y))²) over fluid particles with y < H − 2h; bottom p / ρ0gH is the mean of p / ρ0g(H − y) over the bottom row (1 is exact); the surface is the median over particle columns of the top particle's upper edge.\n"
+    );
+    md += &tank_table(&tanks);
+    let speed: Vec<Curve> = tanks
+        .iter()
+        .filter(|t| t.cells == 20)
+        .map(|t| {
+            Curve::line(
+                format!("{} H/l0=20", t.preset),
+                t.record
+                    .samples
+                    .iter()
+                    .filter(|s| s.t > 0.0)
+                    .map(|s| (s.t, s.max_speed / (9.81 * still_tank::DEPTH).sqrt()))
+                    .collect(),
+            )
+        })
+        .collect();
+    md += "\n";
+    md += &figure(
+        dir,
+        "still_tank_speed.png",
+        "still tank: spurious speed",
+        ("t, s", "max abs(u) / √(gH)"),
+        &speed,
+        (false, true),
+    )?;
+
+    // Each integrator with each density-diffusion option, on the modern preset otherwise.
+    eprintln!("still tank and short dam break: integrator × density diffusion");
+    let modern = presets[1].clone();
+    let mut matrix_tanks = Vec::new();
+    let mut matrix_dams = Vec::new();
+    for integ in ["Symplectic", "Verlet(40)"] {
+        for diff in ["Off", "MolteniColagrossi(0.1)", "Fourtakas(0.1)"] {
+            let v = modern.variant(
+                &format!("modern {integ} {diff}"),
+                &[
+                    &format!("integrator={integ}"),
+                    &format!("density_diffusion={diff}"),
+                ],
+            );
+            matrix_tanks.push(still_tank::run(&o.root, &v, 20, &[2.0])?);
+            matrix_dams.push(dambreak::run(&o.root, &v, &ref1, 20)?);
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\n### Integrator × density diffusion (modern preset otherwise)\n\nStill tank at H/l0 = 20 for 2 s, and the square dam break at a/l0 = 20. Molteni–Colagrossi diffuses the hydrostatic density gradient too, so its bottom pressure ratio shows the drift; Fourtakas diffuses only the non-hydrostatic part.\n"
+    );
+    md += &tank_table(&matrix_tanks);
+    md += "\n";
+    md += &dam_table(&matrix_dams, None);
+
+    // 4. Convergence.
+    let _ = writeln!(
+        md,
+        "\n## 4. Convergence of the square dam break\n\nRMS difference in Z between successive resolutions over T from 0 to where the finer run reaches Z = {Z_MAX}; observed order p = log2(d_coarse / d_fine).\n\n| preset | pair | RMS difference in Z | observed order |\n|---|---|---|---|"
+    );
+    for p in &presets {
+        let runs: Vec<&DamResult> = square.iter().filter(|r| r.preset == p.name).collect();
+        let mut diffs = Vec::new();
+        for w in runs.windows(2) {
+            let d = first_reach(&w[1].front, Z_MAX)
+                .and_then(|t1| curve_rms(&w[0].front, &w[1].front, 0.0, t1, 200));
+            diffs.push(d);
+            let order = match diffs.len() {
+                n if n >= 2 => diffs[n - 2]
+                    .zip(diffs[n - 1])
+                    .and_then(|(a, b)| observed_order(a, b)),
+                _ => None,
+            };
+            let _ = writeln!(
+                md,
+                "| {} | {} → {} | {} | {} |",
+                p.name,
+                w[0].cells,
+                w[1].cells,
+                f(d, 4),
+                f(order, 2)
+            );
+        }
+        let curves: Vec<Curve> = runs
+            .iter()
+            .map(|r| Curve::line(format!("a/l0={}", r.cells), r.front.clone()))
+            .chain([Curve::markers("Martin & Moyce 1952", ref1.front.clone())])
+            .collect();
+        md += "\n";
+        md += &figure(
+            dir,
+            &format!("convergence_{}.png", p.name),
+            &format!("surge front against resolution, {} preset", p.name),
+            ("T = t·√(g/a)", "Z = x/a"),
+            &curves,
+            (false, false),
+        )?;
+    }
+
+    // 5. Energy.
+    let energy: Vec<Curve> = square
+        .iter()
+        .map(|r| Curve::line(format!("{} a/l0={}", r.preset, r.cells), r.energy.clone()))
+        .collect();
+    let _ = writeln!(
+        md,
+        "\n## 5. Mass and mechanical energy\n\nE = E_kin + E_pot (per metre of depth, E_pot above the floor), relative to its start; the elastic energy of the weakly compressible fluid is not included. The tables above give the largest rise of E above E(0) (must not be clearly positive) and E at the end.\n"
+    );
+    md += &figure(
+        dir,
+        "energy_n2_1.png",
+        "mechanical energy, square dam break",
+        ("τ = t·√(g/a)", "(E_kin + E_pot) / E(0)"),
+        &energy,
+        (false, false),
+    )?;
+
+    // 6. Run time against error.
+    md += &bench_section(dir, &square, finest.as_ref(), &tanks)?;
+
+    let path = dir.join("report.md");
+    crate::output::atomic::write_bytes_atomic(&path, md.as_bytes())
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(path)
+}
+
+/// The run-time-against-error tables and figures: one per case, one point per (preset, resolution).
+fn bench_section(
+    dir: &Path,
+    square: &[DamResult],
+    finest: Option<&DamResult>,
+    tanks: &[TankResult],
+) -> Result<String, String> {
+    let mut md = String::from(
+        "\n## 6. Run time against error\n\nOne point per (preset, resolution); wall time on the x axis (log), error on the y axis (log). Errors are against known answers: the still tank against hydrostatics, the dam-break front against the converged front (the finest modern run, which is left out as its own reference). The error against the experiment, raw and shifted, is a separate figure of physical fidelity: it need not fall with resolution, since the experiment's gate lags an ideal dam break.\n\n| case | preset | resolution | wall s | error |\n|---|---|---|---|---|\n",
+    );
+    let names: Vec<String> = {
+        let mut v: Vec<String> = square.iter().map(|r| r.preset.clone()).collect();
+        v.dedup();
+        v
+    };
+    let mut tank_curves = Vec::new();
+    let mut front_curves = Vec::new();
+    let mut exp_curves = Vec::new();
+    for name in &names {
+        let mut tp = Vec::new();
+        for t in tanks.iter().filter(|t| &t.preset == name) {
+            if let Some(a) = t.at.first() {
+                tp.push((t.record.wall, a.p_l2));
+                let _ = writeln!(
+                    md,
+                    "| still tank p L2 at {:.0} s | {name} | H/l0={} | {:.1} | {} |",
+                    a.t,
+                    t.cells,
+                    t.record.wall,
+                    e(Some(a.p_l2))
+                );
+            }
+        }
+        tank_curves.push(Curve::markers(name.clone(), tp));
+        let mut fp = Vec::new();
+        let (mut raw, mut shifted) = (Vec::new(), Vec::new());
+        for r in square.iter().filter(|r| &r.preset == name) {
+            if let Some(x) = finest
+                .filter(|x| !(x.preset == r.preset && x.cells == r.cells))
+                .and_then(|x| against_reference(r, x))
+            {
+                fp.push((r.record.wall, x));
+                let _ = writeln!(
+                    md,
+                    "| dam-break front vs converged | {name} | a/l0={} | {:.1} | {} |",
+                    r.cells,
+                    r.record.wall,
+                    e(Some(x))
+                );
+            }
+            if let Some(x) = r.front_raw {
+                raw.push((r.record.wall, x));
+            }
+            if let Some((_, x)) = r.front_shift {
+                shifted.push((r.record.wall, x));
+            }
+        }
+        front_curves.push(Curve::markers(name.clone(), fp));
+        exp_curves.push(Curve::markers(format!("{name}, raw"), raw));
+        exp_curves.push(Curve::markers(format!("{name}, shifted"), shifted));
+    }
+    md += "\n";
+    md += &figure(
+        dir,
+        "bench_still_tank.png",
+        "still tank: wall time against pressure error",
+        ("wall time, s", "p L2 error at 2 s"),
+        &tank_curves,
+        (true, true),
+    )?;
+    md += &figure(
+        dir,
+        "bench_front_converged.png",
+        "dam break: wall time against front error (converged reference)",
+        ("wall time, s", "RMS of Z against the finest modern run"),
+        &front_curves,
+        (true, true),
+    )?;
+    md += &figure(
+        dir,
+        "bench_front_experiment.png",
+        "dam break: wall time against front error (Martin & Moyce)",
+        ("wall time, s", "RMS of Z against experiment"),
+        &exp_curves,
+        (true, true),
+    )?;
+    Ok(md)
+}
+
+/// Candidates for the modern preset, each measured on two cases (a still tank and the square
+/// dam break against both the front and the height data) so no choice rests on one data set.
+fn sweep_section(o: &Options, ref1: &Reference) -> Result<String, String> {
+    eprintln!("sweep of modern-preset candidates");
+    let m = presets()[1].clone();
+    let candidates = vec![
+        m.variant("modern", &[]),
+        m.variant("Adami walls", &["boundary=Adami(3)"]),
+        m.variant("α = 0.01", &["viscous_model=Artificial(0.01)"]),
+        m.variant("α = 0.05", &["viscous_model=Artificial(0.05)"]),
+        m.variant("h = 1.4 l0", &["h_ratio=1.4"]),
+        m.variant("C = 20√(gH)", &["sound_speed=FromDepth(400.0)"]),
+    ];
+    let mut md = String::from(
+        "\n## 7. Sweep of modern-preset candidates\n\nStill tank at H/l0 = 20 for 2 s; square dam break at a/l0 = 40.\n\n| candidate | tank p L2 | tank bottom p/ρ0gH | tank max abs(u)/√(gH) | front raw | front shifted | height raw | height shifted | max (E−E0)/E0 | wall s (tank + dam) |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for c in &candidates {
+        let t = still_tank::run(&o.root, c, 20, &[2.0])?;
+        let d = dambreak::run(&o.root, c, ref1, 40)?;
+        let a = t.at.first().copied().unwrap_or_default();
+        let row_start = md.len();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
+            c.name,
+            e(Some(a.p_l2)),
+            f(Some(a.p_bottom_ratio), 4),
+            e(Some(a.max_speed)),
+            f(d.front_raw, 3),
+            f(d.front_shift.map(|x| x.1), 3),
+            f(d.height_raw, 3),
+            f(d.height_shift.map(|x| x.1), 3),
+            e(Some(d.energy_growth())),
+            t.record.wall + d.record.wall
+        );
+        // Print each row as it is measured: the sweep is long.
+        eprint!("{}", &md[row_start..]);
+    }
+    Ok(md)
+}

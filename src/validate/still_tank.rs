@@ -1,0 +1,106 @@
+//! Still tank: water H = 0.1 m deep at rest filling a 0.1 m tank, started hydrostatic. The exact
+//! answer is p = ρ0 g (H − y) and u = 0 forever.
+
+use std::path::Path;
+
+use super::{Preset, RunRecord, run_scene, scene_at};
+use crate::components::Kind;
+use crate::output::Snapshot;
+
+/// Water depth H, m.
+pub const DEPTH: f64 = 0.1;
+/// Tank length (the water fills it), m.
+pub const LENGTH: f64 = 0.1;
+
+/// Errors of one snapshot against hydrostatics.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TankErrors {
+    /// Time, s.
+    pub t: f64,
+    /// sqrt(Σ (p − p_exact)²) / sqrt(Σ p_exact²) over fluid with y < H − 2h.
+    pub p_l2: f64,
+    /// Mean p / p_exact over the bottom row of fluid (1 = exact; below 1 = drifted low).
+    pub p_bottom_ratio: f64,
+    /// max |u| / sqrt(g H).
+    pub max_speed: f64,
+    /// Free-surface height minus H, m (median over columns of the top particle's upper edge).
+    pub surface_drift: f64,
+}
+
+/// Compares a snapshot with hydrostatics.
+pub fn errors(snap: &Snapshot, rho0: f64, g: f64, l0: f64, h: f64) -> TankErrors {
+    let (mut num, mut den, mut umax) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut bottom, mut nb) = (0.0, 0);
+    let ncol = (LENGTH / l0).round() as usize;
+    let mut top = vec![f64::NEG_INFINITY; ncol.max(1)];
+    for i in 0..snap.len() {
+        if snap.kind[i] != Kind::Fluid {
+            continue;
+        }
+        let (x, u, p) = (snap.position[i], snap.velocity[i], snap.pressure[i]);
+        umax = umax.max(u.length());
+        let col = ((x.x / l0).floor().max(0.0) as usize).min(top.len() - 1);
+        top[col] = top[col].max(x.y + 0.5 * l0);
+        let exact = rho0 * g * (DEPTH - x.y);
+        if x.y < DEPTH - 2.0 * h {
+            num += (p - exact).powi(2);
+            den += exact * exact;
+        }
+        if x.y < l0 {
+            bottom += p / exact;
+            nb += 1;
+        }
+    }
+    let mut tops: Vec<f64> = top.into_iter().filter(|v| v.is_finite()).collect();
+    tops.sort_by(f64::total_cmp);
+    let surface = tops.get(tops.len() / 2).copied().unwrap_or(f64::NAN);
+    TankErrors {
+        t: snap.time,
+        p_l2: (num / den.max(f64::MIN_POSITIVE)).sqrt(),
+        p_bottom_ratio: bottom / nb.max(1) as f64,
+        max_speed: umax / (g * DEPTH).sqrt(),
+        surface_drift: surface - DEPTH,
+    }
+}
+
+/// One still-tank run and its errors at the requested times.
+#[derive(Clone, Debug)]
+pub struct TankResult {
+    /// Preset (or variant) name.
+    pub preset: String,
+    /// Particles across the depth (H / l0).
+    pub cells: u32,
+    /// The run (its samples give max speed against time).
+    pub record: RunRecord,
+    /// Errors at each requested time.
+    pub at: Vec<TankErrors>,
+}
+
+/// Runs the still tank with `preset` at H / l0 = `cells`, measuring at `times` (s; the last ends
+/// the run).
+pub fn run(root: &Path, preset: &Preset, cells: u32, times: &[f64]) -> Result<TankResult, String> {
+    let end = times.iter().copied().fold(0.0, f64::max);
+    let sets = vec![
+        format!("tank.length={LENGTH}"),
+        "tank.height=0.15".to_string(),
+        // The water fills the tank: no dam, nothing to break.
+        format!("column.width={LENGTH}"),
+        format!("column.height={DEPTH}"),
+        format!("end=Seconds({end:e})"),
+        "snapshots=[]".to_string(),
+    ];
+    let scene = scene_at(root, preset, &sets, Some(DEPTH / cells as f64))?;
+    let label = format!("{} still tank H/l0={cells}", preset.name);
+    let record = run_scene(&scene, &label, 0.01, times);
+    let at = record
+        .snapshots
+        .iter()
+        .map(|s| errors(s, scene.rho0, scene.gravity, scene.spacing, scene.h()))
+        .collect();
+    Ok(TankResult {
+        preset: preset.name.clone(),
+        cells,
+        record,
+        at,
+    })
+}
