@@ -30,7 +30,11 @@ impl Plan {
             } else {
                 vec![20, 40, 80]
             },
-            tank: vec![10, 20, 40],
+            tank: if o.quick {
+                vec![10, 20]
+            } else {
+                vec![10, 20, 40]
+            },
             tank_times: if o.quick { vec![2.0] } else { vec![2.0, 10.0] },
         }
     }
@@ -393,6 +397,7 @@ pub fn build(o: &Options) -> Result<PathBuf, String> {
         md,
         "\n## 4. Convergence of the square dam break\n\nRMS difference in Z between successive resolutions over T from 0 to where the finer run reaches Z = {Z_MAX}; observed order p = log2(d_coarse / d_fine).\n\n| preset | pair | RMS difference in Z | observed order |\n|---|---|---|---|"
     );
+    let mut conv_figs = Vec::new();
     for p in &presets {
         let runs: Vec<&DamResult> = square.iter().filter(|r| r.preset == p.name).collect();
         let mut diffs = Vec::new();
@@ -416,16 +421,25 @@ pub fn build(o: &Options) -> Result<PathBuf, String> {
                 f(order, 2)
             );
         }
+        conv_figs.push((
+            p.name.clone(),
+            runs.iter()
+                .map(|r| (r.cells, r.front.clone()))
+                .collect::<Vec<_>>(),
+        ));
+    }
+    // The figures after the table, so the table stays one table.
+    md += "\n";
+    for (name, runs) in &conv_figs {
         let curves: Vec<Curve> = runs
             .iter()
-            .map(|r| Curve::line(format!("a/l0={}", r.cells), r.front.clone()))
+            .map(|(cells, front)| Curve::line(format!("a/l0={cells}"), front.clone()))
             .chain([Curve::markers("Martin & Moyce 1952", ref1.front.clone())])
             .collect();
-        md += "\n";
         md += &figure(
             dir,
-            &format!("convergence_{}.png", p.name),
-            &format!("surge front against resolution, {} preset", p.name),
+            &format!("convergence_{name}.png"),
+            &format!("surge front against resolution, {name} preset"),
             ("T = t·√(g/a)", "Z = x/a"),
             &curves,
             (false, false),
