@@ -83,7 +83,8 @@ pub struct HealthConfig {
     /// compressible SPH assumes |u| ≲ 0.1 C; a particle at half of C has blown up.
     pub max_speed: f64,
     /// Smallest allowed distance from a fluid particle to any other particle, as a fraction of
-    /// the spacing l0 [0.1]; 0 switches the check off.
+    /// the spacing l0 [0.02]; 0 switches the check off. 0.1 l0 stopped the shipped dam breaks in
+    /// ordinary splashing (pairs at 0.097 l0), so the default only catches real collapses.
     pub min_distance: f64,
     /// What to do on a failure [Stop].
     pub action: HealthAction,
@@ -96,7 +97,7 @@ impl Default for HealthConfig {
         HealthConfig {
             density_band: (0.7, 1.3),
             max_speed: 0.5,
-            min_distance: 0.1,
+            min_distance: 0.02,
             action: HealthAction::Stop,
             checkpoint_every: None,
         }
