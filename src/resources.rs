@@ -34,12 +34,16 @@ pub struct SimParams {
     pub depth: f64,
     /// Fluid must stay inside this box (lower-left, upper-right), m.
     pub domain: (DVec2, DVec2),
+    /// 1 when walls exert viscous shear (no-slip), 0 for slip walls.
+    pub no_slip: f64,
+    /// Added to every EOS pressure, Pa: keeps closed flows (no free surface) out of tension.
+    pub background_pressure: f64,
 }
 
 impl SimParams {
     /// The dimensionless time t·sqrt(g/H) for physical time `t`.
     pub fn tn(&self, t: f64) -> f64 {
-        t * (self.gravity.length() / self.depth).sqrt()
+        t * (-self.gravity.y / self.depth).max(0.0).sqrt()
     }
 
     /// Kernel support radius 2h, m (the cell size of the neighbour grid).
@@ -84,6 +88,8 @@ pub struct Features {
     pub free_surface: bool,
     /// The time step is chosen every step.
     pub adaptive_dt: bool,
+    /// Walls are no-slip (their viscous velocity is extrapolated).
+    pub no_slip: bool,
 }
 
 /// The integrator stage being evaluated (a symplectic step evaluates forces twice).

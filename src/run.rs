@@ -534,7 +534,12 @@ impl<'a> Outputs<'a> {
     /// Writes the VTK file, the PNG and the refreshed series and CSV files.
     fn write_snapshot(&mut self, snap: &Snapshot) -> Result<(), RunError> {
         let scene = &self.loaded.scene;
-        let stem = format!("particles_tn{:06.3}", snap.tn);
+        // Without gravity there is no dimensionless time: name snapshots by seconds.
+        let stem = if scene.gravity > 0.0 {
+            format!("particles_tn{:06.3}", snap.tn)
+        } else {
+            format!("particles_t{:09.6}s", snap.time)
+        };
         let vtu = format!("{stem}.vtu");
         vtk::write_vtu(&self.dir.join(&vtu), snap)?;
         self.series.push((snap.time, vtu.clone()));
@@ -545,10 +550,14 @@ impl<'a> Outputs<'a> {
             .bounds
             .get_or_insert_with(|| plot_bounds(snap, scene.spacing));
         let png = self.dir.join(format!("{stem}.png"));
-        let title = format!(
-            "{}, t·sqrt(g/H) = {:.2} (t = {:.4} s)",
-            scene.name, snap.tn, snap.time
-        );
+        let title = if scene.gravity > 0.0 {
+            format!(
+                "{}, t·sqrt(g/H) = {:.2} (t = {:.4} s)",
+                scene.name, snap.tn, snap.time
+            )
+        } else {
+            format!("{}, t = {:.4} s", scene.name, snap.time)
+        };
         plot_snapshot(&png, snap, bounds.0, bounds.1, scene.spacing, &title)?;
         self.files.push(png);
         csv::write_series(&self.dir.join("timeseries.csv"), &self.samples)?;

@@ -101,6 +101,30 @@ pub enum ViscousModel {
     Artificial(f64),
 }
 
+/// Periodic directions: the tank box [0, length) × [0, height) wraps in x and/or y; walls
+/// normal to a periodic direction are left out.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Periodic {
+    /// Wrap in x.
+    #[serde(default)]
+    pub x: bool,
+    /// Wrap in y.
+    #[serde(default)]
+    pub y: bool,
+}
+
+/// The fluid's velocity (and matching pressure) at t = 0.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Default)]
+pub enum InitialFlow {
+    /// At rest, hydrostatic (18).
+    #[default]
+    Still,
+    /// Taylor–Green vortex of speed U (m/s) on the periodic box: u = U sin(kx) cos(ky),
+    /// v = −U cos(kx) sin(ky), p = ρ0 U²/4 (cos 2kx + cos 2ky), k = 2π/length.
+    TaylorGreen(f64),
+}
+
 /// How the time step is chosen.
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq, Default)]
 pub enum TimeStepping {
@@ -228,6 +252,25 @@ pub struct Scene {
     /// Point gauges sampled into `gauges.csv` at the output rate.
     #[serde(default)]
     pub gauges: Vec<crate::gauges::Gauge>,
+    /// Periodic directions [none].
+    #[serde(default)]
+    pub periodic: Periodic,
+    /// A wall along the top of the tank too (layered walls only), for channels [false].
+    #[serde(default)]
+    pub ceiling: bool,
+    /// Walls exert viscous shear (no-slip) instead of the paper's slip walls [false].
+    #[serde(default)]
+    pub no_slip: bool,
+    /// A uniform body force per unit mass besides gravity, m/s² [(0, 0)].
+    #[serde(default)]
+    pub body_force: (f64, f64),
+    /// Added to the EOS pressure, Pa [0]: for closed, periodic flows, whose pressure would
+    /// otherwise go negative and clump particles (tensile instability). Needs free_surface: Off.
+    #[serde(default)]
+    pub background_pressure: f64,
+    /// The fluid's state at t = 0 [Still].
+    #[serde(default)]
+    pub initial_flow: InitialFlow,
     /// Health checks and what to do when one fails.
     #[serde(default)]
     pub health: crate::systems::health::HealthConfig,
@@ -486,7 +529,73 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             ),
         ));
     }
-    positive("gravity", s.gravity, "m/s²")?;
+    if !(s.gravity.is_finite() && s.gravity >= 0.0) {
+        return Err((
+            "gravity",
+            format!("`gravity` must be ≥ 0 m/s², got {}", s.gravity),
+        ));
+    }
+    if s.gravity == 0.0
+        && (matches!(s.end, Time::Tn(_)) || s.snapshots.iter().any(|t| matches!(t, Time::Tn(_))))
+    {
+        return Err((
+            "gravity",
+            "with gravity 0 there is no t·sqrt(g/H): give times as Seconds(..)".to_string(),
+        ));
+    }
+    if s.gravity == 0.0 && matches!(s.sound_speed, SoundSpeed::FromDepth(_)) {
+        return Err((
+            "sound_speed",
+            "with gravity 0, C = sqrt(k g H) is 0: use Fixed(c)".to_string(),
+        ));
+    }
+    if !(s.body_force.0.is_finite() && s.body_force.1.is_finite()) {
+        return Err((
+            "body_force",
+            format!("`body_force` must be finite, got {:?}", s.body_force),
+        ));
+    }
+    if s.ceiling && !matches!(s.boundary, Boundary::Dynamic(_) | Boundary::Adami(_)) {
+        return Err((
+            "ceiling",
+            "a ceiling needs layered walls: boundary Dynamic(n) or Adami(n)".to_string(),
+        ));
+    }
+    if (s.periodic.x || s.periodic.y) && matches!(s.boundary, Boundary::GhostRows(_)) {
+        return Err((
+            "periodic",
+            "periodic scenes need boundary Dynamic(n), Adami(n) or NoWalls".to_string(),
+        ));
+    }
+    if (s.periodic.x || s.periodic.y) && !s.obstacles.is_empty() {
+        return Err((
+            "periodic",
+            "obstacles in periodic scenes are not supported yet".to_string(),
+        ));
+    }
+    if !(s.background_pressure.is_finite() && s.background_pressure >= 0.0) {
+        return Err((
+            "background_pressure",
+            format!(
+                "`background_pressure` must be ≥ 0 Pa, got {}",
+                s.background_pressure
+            ),
+        ));
+    }
+    if s.background_pressure > 0.0 && s.free_surface != FreeSurfaceChoice::Off {
+        return Err((
+            "background_pressure",
+            "a background pressure needs free_surface: Off (a free surface has p = 0)".to_string(),
+        ));
+    }
+    if let InitialFlow::TaylorGreen(u) = s.initial_flow
+        && !(u.is_finite() && u > 0.0 && s.periodic.x && s.periodic.y)
+    {
+        return Err((
+            "initial_flow",
+            format!("TaylorGreen({u}) needs U > 0 and a box periodic in x and y"),
+        ));
+    }
     positive("rho0", s.rho0, "kg/m³")?;
     positive("spacing", s.spacing, "m")?;
     if !(s.h_ratio.is_finite() && (0.5..=3.0).contains(&s.h_ratio)) {

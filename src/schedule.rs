@@ -17,6 +17,7 @@ use crate::scene::{Diffusion, KernelChoice, ViscousModel};
 use crate::systems::density::{DiffusionTerm, Fourtakas, MolteniColagrossi, NoDiffusion};
 use crate::systems::health::{Health, check_health};
 use crate::systems::momentum::{Artificial, Inviscid, Morris, PaperLaminar, ViscousTerm};
+use crate::systems::periodic::PeriodicBox;
 use crate::systems::{
     density, free_surface, ghosts, integrate, momentum, neighbours, time_step, wall_pressure,
     writeback,
@@ -104,6 +105,8 @@ pub enum RunWhen {
     FreeSurface,
     /// The time step is adaptive.
     AdaptiveDt,
+    /// Walls are no-slip.
+    NoSlip,
     /// Not in the schedule at all, for the reason given (shown in the plan only).
     NotInScene(&'static str),
     /// The scene names this optional feature in its `features` list.
@@ -123,6 +126,7 @@ impl RunWhen {
             RunWhen::NoDiffusion => !f.diffusion,
             RunWhen::FreeSurface => f.free_surface,
             RunWhen::AdaptiveDt => f.adaptive_dt,
+            RunWhen::NoSlip => f.no_slip,
             RunWhen::NotInScene(_) => false,
             RunWhen::Feature(name) => named.has(name),
         }
@@ -142,6 +146,7 @@ impl RunWhen {
             RunWhen::NoDiffusion => "the δ-SPH variant runs instead",
             RunWhen::FreeSurface => "free_surface: Off",
             RunWhen::AdaptiveDt => "time_stepping: Fixed",
+            RunWhen::NoSlip => "slip walls (no_slip: false)",
             RunWhen::NotInScene(why) => why,
             RunWhen::Feature(_) => "the feature is not in the scene's `features` list",
         }
@@ -334,11 +339,60 @@ pub fn install(world: &mut World, choice: PhysicsChoice) {
     for plugin in builtin_plugins() {
         plugin.build(world);
     }
+    if world.contains_resource::<PeriodicBox>() {
+        PeriodicPlugin.build(world);
+    }
     if world.contains_resource::<ObstacleSet>() {
         ObstaclesPlugin.build(world);
     }
     if world.contains_resource::<GaugeLog>() {
         GaugesPlugin.build(world);
+    }
+}
+
+/// Periodic boundaries: images after the neighbour rebuild, refreshed before each stage,
+/// positions wrapped after the writeback.
+pub struct PeriodicPlugin;
+
+impl SphPlugin for PeriodicPlugin {
+    fn name(&self) -> &'static str {
+        "periodic"
+    }
+    fn build(&self, world: &mut World) {
+        use crate::systems::periodic::*;
+        add_step_systems(
+            world,
+            add_periodic_images
+                .in_set(StepSystems::Neighbours)
+                .after(neighbours::rebuild_neighbours)
+                .before(time_step::choose_time_step),
+        );
+        add_step_systems(
+            world,
+            wrap_positions
+                .in_set(StepSystems::Writeback)
+                .after(writeback::writeback),
+        );
+        add_stage_systems(world, refresh_periodic_images.before(StageSystems::Density));
+        let p = &mut plan(world);
+        p.push(
+            "step",
+            StepSystems::Neighbours,
+            "add_periodic_images",
+            RunWhen::Always,
+        );
+        p.push(
+            "stage",
+            StageSystems::Density,
+            "refresh_periodic_images (before density)",
+            RunWhen::Always,
+        );
+        p.push(
+            "step",
+            StepSystems::Writeback,
+            "wrap_positions",
+            RunWhen::Always,
+        );
     }
 }
 
@@ -515,6 +569,7 @@ fn add_physics<K: Kernel>(stage: &mut Schedule, plan: &mut Plan, choice: Physics
         (
             ghosts::mirror_ghosts.run_if(RunWhen::Ghosts.condition()),
             wall_pressure::wall_pressure::<K>.run_if(RunWhen::AdamiWalls.condition()),
+            wall_pressure::no_slip_walls::<K>.run_if(RunWhen::NoSlip.condition()),
         )
             .chain()
             .in_set(StageSystems::Ghosts),
@@ -530,6 +585,15 @@ fn add_physics<K: Kernel>(stage: &mut Schedule, plan: &mut Plan, choice: Physics
         StageSystems::Ghosts,
         format!("wall_pressure<{}> (Adami et al. 2012)", K::NAME),
         RunWhen::AdamiWalls,
+    );
+    plan.push(
+        "stage",
+        StageSystems::Ghosts,
+        format!(
+            "no_slip_walls<{}> (Adami ghost velocity for the viscous term)",
+            K::NAME
+        ),
+        RunWhen::NoSlip,
     );
     stage.add_systems(
         free_surface::detect_free_surface

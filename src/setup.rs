@@ -46,16 +46,26 @@ pub fn params_from_scene(s: &Scene) -> SimParams {
         Boundary::NoWalls => 1e3 * s.tank.length.max(s.tank.height),
         b => b.layers() as f64 * l0,
     };
-    let domain = (
+    let mut domain = (
         DVec2::new(-margin, -margin),
         DVec2::new(
             s.tank.length + margin,
             10.0 * s.tank.height.max(s.column.height) + margin,
         ),
     );
+    // Periodic images lie up to a kernel support (and skin) outside the box.
+    let reach = 2.0 * (2.0 * s.h());
+    if s.periodic.x {
+        domain.0.x = -reach;
+        domain.1.x = s.tank.length + reach;
+    }
+    if s.periodic.y {
+        domain.0.y = -reach;
+        domain.1.y = s.tank.height + reach;
+    }
     SimParams {
         rho0: s.rho0,
-        gravity: DVec2::new(0.0, -s.gravity),
+        gravity: DVec2::new(s.body_force.0, s.body_force.1 - s.gravity),
         spacing: l0,
         h: s.h(),
         sound_speed: c,
@@ -77,6 +87,8 @@ pub fn params_from_scene(s: &Scene) -> SimParams {
         dt: s.time_step,
         depth: s.column.height,
         domain,
+        no_slip: if s.no_slip { 1.0 } else { 0.0 },
+        background_pressure: s.background_pressure,
     }
 }
 
@@ -118,6 +130,7 @@ pub fn scene_features(s: &Scene, has_ghosts: bool) -> Features {
         adami_walls: matches!(s.boundary, Boundary::Adami(_)),
         free_surface: matches!(s.free_surface, FreeSurfaceChoice::DensityThreshold(_)),
         adaptive_dt: matches!(s.time_stepping, crate::scene::TimeStepping::Adaptive(_)),
+        no_slip: s.no_slip && s.boundary != Boundary::NoWalls,
     }
 }
 
@@ -146,6 +159,14 @@ pub fn insert_resources(
     world.insert_resource(SolverArrays::default());
     world.insert_resource(GatherScratch::default());
     world.insert_resource(Health::default());
+    if s.periodic.x || s.periodic.y {
+        world.insert_resource(crate::systems::periodic::PeriodicBox {
+            lo: DVec2::ZERO,
+            len: DVec2::new(s.tank.length, s.tank.height),
+            wrap: (s.periodic.x, s.periodic.y),
+            images: Vec::new(),
+        });
+    }
     world.insert_resource(s.health.clone());
     let integrator = match s.integrator {
         IntegratorChoice::Symplectic => Integrator::Symplectic,
@@ -200,8 +221,23 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams) -> Setu
             if s.obstacles.iter().any(|o| o.blocks(x, l0)) {
                 continue;
             }
-            let (rho, p) = state(x);
-            fluid.push((Kind::Fluid, Position(x), rho, p, Mass(mass)));
+            let (rho, p, u) = match s.initial_flow {
+                crate::scene::InitialFlow::Still => {
+                    let (rho, p) = state(x);
+                    (rho, p, DVec2::ZERO)
+                }
+                crate::scene::InitialFlow::TaylorGreen(u0) => {
+                    let k = 2.0 * std::f64::consts::PI / s.tank.length;
+                    let u = DVec2::new(
+                        u0 * (k * x.x).sin() * (k * x.y).cos(),
+                        -u0 * (k * x.x).cos() * (k * x.y).sin(),
+                    );
+                    let p =
+                        0.25 * s.rho0 * u0 * u0 * ((2.0 * k * x.x).cos() + (2.0 * k * x.y).cos());
+                    (Density(eos.density(p)), Pressure(p), u)
+                }
+            };
+            fluid.push((Kind::Fluid, Position(x), Velocity(u), rho, p, Mass(mass)));
         }
     }
     let n_fluid = fluid.len();
@@ -216,17 +252,28 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams) -> Setu
         }
         Boundary::Dynamic(layers) | Boundary::Adami(layers) => {
             // Layer k sits at (k + ½) l0 outside the wall line, so the wall line lies halfway
-            // between the fluid and the first layer, at x = 0, y = 0 and x = length.
+            // between the fluid and the first layer, at x = 0, y = 0 and x = length (and
+            // y = height with a ceiling). A periodic direction has no walls across it, and the
+            // walls along it span exactly one period, so their images continue them.
+            let (px, py) = (s.periodic.x, s.periodic.y);
             let mut walls = Vec::new();
             for k in 0..layers as i64 {
                 let off = (k as f64 + 0.5) * l0;
-                for i in -(k + 1)..=nl + k {
-                    walls.push(DVec2::new((i as f64 + 0.5) * l0, -off));
+                let (i0, i1) = if px { (0, nl - 1) } else { (-(k + 1), nl + k) };
+                if !py {
+                    for i in i0..=i1 {
+                        walls.push(DVec2::new((i as f64 + 0.5) * l0, -off));
+                        if s.ceiling {
+                            walls.push(DVec2::new((i as f64 + 0.5) * l0, s.tank.height + off));
+                        }
+                    }
                 }
-                for j in 0..nh {
-                    let y = (j as f64 + 0.5) * l0;
-                    walls.push(DVec2::new(-off, y));
-                    walls.push(DVec2::new(s.tank.length + off, y));
+                if !px {
+                    for j in 0..nh {
+                        let y = (j as f64 + 0.5) * l0;
+                        walls.push(DVec2::new(-off, y));
+                        walls.push(DVec2::new(s.tank.length + off, y));
+                    }
                 }
             }
             let n = walls.len();

@@ -87,6 +87,9 @@ pub struct SolverArrays {
     pub drho: Vec<f64>,
     /// Acceleration, m/s².
     pub acc: Vec<DVec2>,
+    /// Added to a wall particle's velocity in the viscous term only: the no-slip ghost velocity
+    /// (Adami et al. 2012, u_ghost = 2 u_wall − ũ) minus u_wall; zero for fluid.
+    pub visc_dv: Vec<DVec2>,
     /// Start-of-step position, kept by the integrator.
     pub pos0: Vec<DVec2>,
     /// Start-of-step velocity.
@@ -281,9 +284,12 @@ impl SolverArrays {
         for g in &mut self.ghosts {
             *g = (new_slot[g.0 as usize], new_slot[g.1 as usize]);
         }
+        // Periodic images carry the placeholder entity: they have no slot to look up.
+        let real = |e: &&Entity| **e != Entity::PLACEHOLDER;
         let max_index = self
             .entity
             .iter()
+            .filter(real)
             .map(|e| e.index_u32() as usize + 1)
             .max()
             .unwrap_or(0);
@@ -291,7 +297,9 @@ impl SolverArrays {
             self.slot_of.resize(max_index, u32::MAX);
         }
         for (slot, e) in self.entity.iter().enumerate() {
-            self.slot_of[e.index_u32() as usize] = slot as u32;
+            if *e != Entity::PLACEHOLDER {
+                self.slot_of[e.index_u32() as usize] = slot as u32;
+            }
         }
         self.lists.rebuilds += 1;
         if skin > 0.0 {

@@ -86,6 +86,7 @@ fn plan_says_why_systems_are_skipped() {
             diffusion: false,
             adami_walls: false,
             adaptive_dt: false,
+            no_slip: false,
             free_surface: false
         }
     );
@@ -126,6 +127,7 @@ fn skipped_systems_do_not_run() {
         diffusion: false,
         adami_walls: false,
         adaptive_dt: false,
+        no_slip: false,
         free_surface: true,
     });
     let wall = w.spawn(
@@ -143,6 +145,7 @@ fn skipped_systems_do_not_run() {
         diffusion: false,
         adami_walls: false,
         adaptive_dt: false,
+        no_slip: false,
         free_surface: true,
     });
     w.step();

@@ -105,7 +105,7 @@ impl DiffusionTerm for Fourtakas {
             coef: 2.0 * p.delta * p.h * p.sound_speed,
             eta2: 0.01 * p.h * p.h,
             rho0: p.rho0,
-            k: p.rho0 * p.gravity.length() / p.tait_b,
+            k: p.rho0 * (-p.gravity.y).max(0.0) / p.tait_b,
             depth: p.depth,
             inv_gamma: 1.0 / p.gamma,
         }
@@ -186,7 +186,7 @@ pub fn density_stage<K: Kernel, D: DiffusionTerm>(arrays: &mut SolverArrays, par
         .for_each(|(i, (d, p))| {
             if a.kind[i] != Kind::Ghost {
                 *d = continuity_rate(a, &kernel, &diff, i);
-                *p = eos.pressure(a.rho[i]);
+                *p = eos.pressure(a.rho[i]) + params.background_pressure;
             } else {
                 *d = 0.0;
             }
@@ -224,6 +224,8 @@ mod tests {
             dt: 1e-5,
             depth: 0.1,
             domain: (DVec2::ZERO, DVec2::ONE),
+            no_slip: 0.0,
+            background_pressure: 0.0,
         };
         let eos = Tait {
             rho0: p.rho0,

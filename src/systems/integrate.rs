@@ -114,6 +114,7 @@ pub fn verlet_stage(
     let need = a
         .entity
         .iter()
+        .filter(|e| **e != Entity::PLACEHOLDER)
         .map(|e| e.index_u32() as usize + 1)
         .max()
         .unwrap_or(0);
@@ -123,6 +124,9 @@ pub fn verlet_stage(
         hist.valid.resize(need, false);
     }
     for i in 0..a.len() {
+        if a.entity[i] == Entity::PLACEHOLDER {
+            continue; // a periodic image: refreshed from its source, not integrated
+        }
         let k = a.entity[i].index_u32() as usize;
         let leap = !euler && hist.valid[k];
         let (u, rho) = (a.vel[i], a.rho[i]);

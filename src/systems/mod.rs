@@ -7,6 +7,7 @@ pub mod health;
 pub mod integrate;
 pub mod momentum;
 pub mod neighbours;
+pub mod periodic;
 pub mod time_step;
 pub mod wall_pressure;
 pub mod writeback;

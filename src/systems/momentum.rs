@@ -169,6 +169,7 @@ pub fn acceleration<K: Kernel, V: ViscousTerm>(
     kernel: &K,
     visc: &V,
     gravity: DVec2,
+    no_slip: f64,
     i: usize,
 ) -> DVec2 {
     let (rho_a, ua) = (a.rho[i], a.vel[i]);
@@ -182,11 +183,12 @@ pub fn acceleration<K: Kernel, V: ViscousTerm>(
             m_b,
             rho_a,
             rho_b,
-            ua - a.vel[b],
+            ua - a.vel[b] - a.visc_dv[b],
             rab,
             r,
             grad,
-            a.fluid_mask[b],
+            // Slip walls: fluid neighbours only; no-slip walls shear too.
+            a.fluid_mask[b].max(no_slip),
         );
     });
     acc + gravity
@@ -196,6 +198,8 @@ pub fn acceleration<K: Kernel, V: ViscousTerm>(
 pub fn momentum_stage<K: Kernel, V: ViscousTerm>(arrays: &mut SolverArrays, params: &SimParams) {
     let kernel = K::new(params.h);
     let visc = V::new(params);
+    // Zero unless the no-slip system filled it this stage.
+    arrays.visc_dv.resize(arrays.len(), DVec2::ZERO);
     let mut acc = std::mem::take(&mut arrays.acc);
     let a = &*arrays;
     acc.par_iter_mut()
@@ -203,7 +207,7 @@ pub fn momentum_stage<K: Kernel, V: ViscousTerm>(arrays: &mut SolverArrays, para
         .with_min_len(PAR_MIN_LEN)
         .for_each(|(i, out)| {
             *out = if a.kind[i] == Kind::Fluid {
-                acceleration(a, &kernel, &visc, params.gravity, i)
+                acceleration(a, &kernel, &visc, params.gravity, params.no_slip, i)
             } else {
                 DVec2::ZERO
             };

@@ -55,6 +55,8 @@ mod tests {
             dt: 1.0,
             depth: 0.1,
             domain: (DVec2::ZERO, DVec2::ONE),
+            no_slip: 0.0,
+            background_pressure: 0.0,
         };
         assert!((adaptive_dt(&p, 0.2, 0.0, 0.0) - 0.2 * 0.013 / 10.0).abs() < 1e-15);
         assert!((adaptive_dt(&p, 0.2, 10.0, 0.0) - 0.2 * 0.013 / 20.0).abs() < 1e-15);

@@ -2,6 +2,7 @@
 //! extrapolated from the fluid around it, hydrostatic term included, and the matching density.
 
 use bevy_ecs::prelude::*;
+use glam::DVec2;
 use rayon::prelude::*;
 
 use crate::components::Kind;
@@ -52,4 +53,39 @@ pub fn wall_pressure_stage<K: Kernel>(arrays: &mut SolverArrays, params: &SimPar
 /// System: the Adami wall pressure with kernel `K`.
 pub fn wall_pressure<K: Kernel>(mut arrays: ResMut<SolverArrays>, params: Res<SimParams>) {
     wall_pressure_stage::<K>(&mut arrays, &params);
+}
+
+/// No-slip walls (Adami et al. 2012): each wall particle's viscous velocity is 2 u_wall − ũ, ũ
+/// the Shepard average of the fluid velocity around it, so the interpolated velocity vanishes
+/// on the wall line instead of somewhere behind it.
+pub fn no_slip_stage<K: Kernel>(arrays: &mut SolverArrays, params: &SimParams) {
+    let kernel = K::new(params.h);
+    let a = &*arrays;
+    let dv: Vec<DVec2> = (0..a.len())
+        .into_par_iter()
+        .with_min_len(PAR_MIN_LEN)
+        .map(|w| {
+            if a.kind[w] != Kind::Wall {
+                return DVec2::ZERO;
+            }
+            let (mut su, mut sw) = (DVec2::ZERO, 0.0);
+            a.for_each_neighbour(w, kernel.support(), |f, _, r| {
+                let wgt = kernel.w(r) * a.fluid_mask[f];
+                su += a.vel[f] * wgt;
+                sw += wgt;
+            });
+            if sw > 0.0 {
+                // u_ghost − u_wall = u_wall − ũ.
+                a.vel[w] - su / sw
+            } else {
+                DVec2::ZERO
+            }
+        })
+        .collect();
+    arrays.visc_dv = dv;
+}
+
+/// System: no-slip wall velocities with kernel `K`.
+pub fn no_slip_walls<K: Kernel>(mut arrays: ResMut<SolverArrays>, params: Res<SimParams>) {
+    no_slip_stage::<K>(&mut arrays, &params);
 }

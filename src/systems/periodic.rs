@@ -1,0 +1,120 @@
+//! Periodic boundaries by image particles: after the neighbour rebuild, every particle within
+//! reach of a periodic edge gets a copy shifted by one period, appended to the solver arrays
+//! and sorted in with them, so pair loops need no minimum-image test. Images carry no entity;
+//! each stage refreshes them from their source before the density stage, and positions are
+//! wrapped back into the box after the writeback.
+
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+
+use crate::components::Position;
+use crate::resources::SimParams;
+use crate::solver_arrays::SolverArrays;
+use crate::systems::health::{Failure, Health};
+
+/// The periodic box and the images of the current step.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct PeriodicBox {
+    /// Lower-left corner, m.
+    pub lo: DVec2,
+    /// Periods in x and y, m.
+    pub len: DVec2,
+    /// Which directions wrap.
+    pub wrap: (bool, bool),
+    /// (image slot, source slot, shift) of every image.
+    pub images: Vec<(u32, u32, DVec2)>,
+}
+
+/// Appends the images of particles within `reach` of a periodic edge, then re-sorts everything.
+pub fn add_periodic_images(
+    mut arrays: ResMut<SolverArrays>,
+    mut pb: ResMut<PeriodicBox>,
+    params: Res<SimParams>,
+    mut health: ResMut<Health>,
+) {
+    let a = &mut *arrays;
+    let support = params.support();
+    // Images must cover the support plus the lists' skin, up to a full skin of 0.3 support.
+    let reach = 1.3 * support;
+    let n = a.len();
+    let (lo, len) = (pb.lo, pb.len);
+    let mut new: Vec<(u32, DVec2)> = Vec::new();
+    for i in 0..n {
+        let x = a.pos[i] - lo;
+        let sx: &[f64] = match pb.wrap.0 {
+            true if x.x < reach => &[0.0, 1.0],
+            true if x.x > len.x - reach => &[0.0, -1.0],
+            _ => &[0.0],
+        };
+        let sy: &[f64] = match pb.wrap.1 {
+            true if x.y < reach => &[0.0, 1.0],
+            true if x.y > len.y - reach => &[0.0, -1.0],
+            _ => &[0.0],
+        };
+        for &fx in sx {
+            for &fy in sy {
+                if fx != 0.0 || fy != 0.0 {
+                    new.push((i as u32, DVec2::new(fx * len.x, fy * len.y)));
+                }
+            }
+        }
+    }
+    for &(src, shift) in &new {
+        let s = src as usize;
+        a.entity.push(Entity::PLACEHOLDER);
+        a.kind.push(a.kind[s]);
+        a.fluid_mask.push(a.fluid_mask[s]);
+        a.pos.push(a.pos[s] + shift);
+        a.vel.push(a.vel[s]);
+        a.rho.push(a.rho[s]);
+        a.p.push(a.p[s]);
+        a.mass.push(a.mass[s]);
+        a.free_surface.push(a.free_surface[s]);
+        a.drho.push(0.0);
+        a.acc.push(DVec2::ZERO);
+    }
+    for v in [&mut a.pos0, &mut a.vel0] {
+        v.resize(a.pos.len(), DVec2::ZERO);
+    }
+    a.rho0.resize(a.pos.len(), 0.0);
+    match a.refresh_neighbours(support, params.dt, true) {
+        Err(e) => health.fail(Failure::Neighbours(e.to_string())),
+        Ok(_) => {
+            let moved = a.grid.slot_of_input();
+            pb.images.clear();
+            for (k, &(src, shift)) in new.iter().enumerate() {
+                pb.images.push((moved[n + k], moved[src as usize], shift));
+            }
+        }
+    }
+}
+
+/// Copies each image's state from its source (run before each stage's density).
+pub fn refresh_periodic_images(mut arrays: ResMut<SolverArrays>, pb: Res<PeriodicBox>) {
+    let a = &mut *arrays;
+    for &(img, src, shift) in &pb.images {
+        let (i, s) = (img as usize, src as usize);
+        a.pos[i] = a.pos[s] + shift;
+        a.vel[i] = a.vel[s];
+        a.rho[i] = a.rho[s];
+        a.p[i] = a.p[s];
+        a.free_surface[i] = a.free_surface[s];
+    }
+}
+
+/// Wraps the components' positions back into the box after the writeback.
+pub fn wrap_positions(pb: Res<PeriodicBox>, mut q: Query<&mut Position>) {
+    for mut x in &mut q {
+        let mut p = x.0 - pb.lo;
+        if pb.wrap.0 {
+            p.x = p.x.rem_euclid(pb.len.x);
+        }
+        if pb.wrap.1 {
+            p.y = p.y.rem_euclid(pb.len.y);
+        }
+        let wrapped = p + pb.lo;
+        if wrapped != x.0 {
+            x.0 = wrapped;
+        }
+    }
+}

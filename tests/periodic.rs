@@ -1,0 +1,126 @@
+//! Periodic boundaries and the analytic cases that need them.
+
+use glam::DVec2;
+use sph_ecs::components::*;
+use sph_ecs::simulation::Simulation;
+use sph_ecs::testing::TinyWorld;
+use std::path::Path;
+
+fn load(scene: &str, sets: &[&str]) -> sph_ecs::scene::Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(scene);
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    sph_ecs::scene::load(&path, &sets)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .scene
+}
+
+#[test]
+fn a_uniform_stream_through_a_periodic_box_stays_exactly_uniform() {
+    let s = TinyWorld::scene(&[
+        "gravity=0.0",
+        "sound_speed=Fixed(10.0)",
+        "boundary=NoWalls",
+        "free_surface=Off",
+        "periodic=(x: true, y: true)",
+        "tank=(length: 0.2, height: 0.2)",
+        "column=(width: 0.2, height: 0.2)",
+        "h_ratio=1.3",
+        "kernel=WendlandC2",
+        "viscosity=0.0",
+        "time_step=2e-4",
+    ]);
+    let mut sim = TinyWorld::from_scene(&s).into_simulation();
+    let u = DVec2::new(1.0, 0.3);
+    for mut v in sim.world.query::<&mut Velocity>().iter_mut(&mut sim.world) {
+        v.0 = u;
+    }
+    // 200 steps carry every particle 0.04 m across: many leave and re-enter through the edges.
+    for _ in 0..200 {
+        sim.step().unwrap();
+    }
+    let mut q = sim.world.query::<(&Position, &Velocity, &Density)>();
+    let mut n = 0;
+    for (x, v, rho) in q.iter(&sim.world) {
+        n += 1;
+        assert_eq!(
+            v.0, u,
+            "an image or a missing neighbour would push particle at {:?}",
+            x.0
+        );
+        assert_eq!(rho.0, 1000.0);
+        assert!(
+            x.0.cmpge(DVec2::ZERO).all() && x.0.cmplt(DVec2::splat(0.2)).all(),
+            "wrapped into the box: {:?}",
+            x.0
+        );
+    }
+    assert_eq!(n, 400);
+}
+
+#[test]
+fn poiseuille_flow_reaches_the_parabola() {
+    let scene = load("poiseuille.ron", &["snapshots=[]"]);
+    let mut sim = Simulation::new(&scene);
+    for _ in 0..scene.step_count() {
+        sim.step().unwrap();
+    }
+    let (d, nu, f) = (1e-3, 1e-6, 1e-4);
+    let (mut num, mut den, mut umax) = (0.0, 0.0, 0.0f64);
+    let mut q = sim.world.query::<(&Kind, &Position, &Velocity)>();
+    for (k, x, v) in q.iter(&sim.world) {
+        if *k == Kind::Fluid {
+            let exact = f / (2.0 * nu) * x.0.y * (d - x.0.y);
+            num += (v.0.x - exact).powi(2);
+            den += exact * exact;
+            umax = umax.max(v.0.x);
+            assert!(v.0.y.abs() < 1e-3 * f * d * d / nu, "no cross flow");
+        }
+    }
+    let l2 = (num / den).sqrt();
+    let centre = f * d * d / (8.0 * nu);
+    eprintln!(
+        "Poiseuille at d/20: relative L2 error {l2:.4}, centre speed {:.4} of exact",
+        umax / centre
+    );
+    // Measured 0.055 and 1.05 at d/20 (5.1 % at d/40): the no-slip walls leave a 5 % over-speed.
+    assert!(l2 < 0.08, "relative L2 error {l2}");
+    assert!(
+        (umax / centre - 1.0).abs() < 0.08,
+        "centre speed {umax} vs {centre}"
+    );
+}
+
+#[test]
+fn taylor_green_runs_periodically_and_loses_energy() {
+    // Accuracy is poor without particle shifting (docs/VALIDATION.md): the kinetic energy falls
+    // much faster than exp(−16π²t/Re) and, being weakly compressible, even rises by a few percent
+    // while it rings. What must hold: finite, inside the box, no particle lost, energy lost.
+    let scene = load("taylor_green.ron", &["end=Seconds(0.2)", "snapshots=[]"]);
+    let mut sim = Simulation::new(&scene);
+    let ek = |sim: &mut Simulation| -> f64 {
+        let mut q = sim.world.query::<(&Kind, &Velocity, &Mass)>();
+        q.iter(&sim.world)
+            .filter(|r| *r.0 == Kind::Fluid)
+            .map(|(_, v, m)| 0.5 * m.0 * v.0.length_squared())
+            .sum()
+    };
+    let e0 = ek(&mut sim);
+    for _ in 0..scene.step_count() {
+        sim.step().unwrap();
+    }
+    let e1 = ek(&mut sim);
+    assert!(e1.is_finite() && e1 < e0, "kinetic energy {e0} → {e1}");
+    let mut q = sim.world.query::<(&Kind, &Position)>();
+    let inside = q
+        .iter(&sim.world)
+        .filter(|(_, x)| x.0.cmpge(DVec2::ZERO).all() && x.0.cmplt(DVec2::ONE).all())
+        .count();
+    assert_eq!(inside, 2500, "every particle wrapped into the unit box");
+    let plan = sim.plan();
+    assert!(
+        plan.contains("runs     add_periodic_images") && plan.contains("runs     wrap_positions"),
+        "{plan}"
+    );
+}
