@@ -72,8 +72,14 @@ fn refused_value(old: &str, new: &str, message: &str) {
 fn positive_numbers() {
     refused_value(
         "gravity: 9.81",
+        "gravity: -1.0",
+        "`gravity` must be ≥ 0 m/s², got -1",
+    );
+    // Gravity 0 is allowed (periodic flows) but leaves no dimensionless time to end at.
+    refused_value(
+        "gravity: 9.81",
         "gravity: 0.0",
-        "`gravity` must be a positive number (m/s²), got 0",
+        "with gravity 0 there is no t·sqrt(g/H): give times as Seconds(..)",
     );
     refused_value(
         "rho0: 1000.0",
@@ -108,7 +114,7 @@ fn positive_numbers() {
     refused_value(
         "gravity: 9.81",
         "gravity: inf",
-        "`gravity` must be a positive number (m/s²), got inf",
+        "`gravity` must be ≥ 0 m/s², got inf",
     );
 }
 
@@ -324,5 +330,92 @@ fn a_tank_too_long_to_count_is_refused_not_wrapped() {
         e.message
             .starts_with(&format!("the scene asks for about {} particles", u64::MAX)),
         "{e}"
+    );
+}
+
+/// The rules added with periodic flows, each with its exact message and the `--set` it names.
+#[test]
+fn periodic_flow_rules() {
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/dambreak.ron"))
+            .unwrap();
+    let refused = |sets: &[&str], message: &str| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let e = parse(&text, Path::new("x.ron"), &sets).expect_err(message);
+        assert_eq!(e.message, message, "{sets:?}");
+        assert_eq!(
+            e.from_set.as_deref(),
+            sets.last().map(|s| s.as_str()),
+            "{message}"
+        );
+    };
+    // This one names the file's own `sound_speed`, at its line, not the --set that caused it.
+    let e = parse(
+        &text,
+        Path::new("x.ron"),
+        &[
+            "end=Seconds(0.1)".into(),
+            "snapshots=[]".into(),
+            "gravity=0.0".into(),
+        ],
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.message,
+        "with gravity 0, C = sqrt(k g H) is 0: use Fixed(c)"
+    );
+    let line = text
+        .lines()
+        .position(|l| l.trim_start().starts_with("sound_speed:"))
+        .unwrap()
+        + 1;
+    assert_eq!(e.at.map(|a| a.0), Some(line));
+    refused(
+        &["body_force=(1.0, inf)"],
+        "`body_force` must be finite, got (1.0, inf)",
+    );
+    refused(
+        &["ceiling=true"],
+        "a ceiling needs layered walls: boundary Dynamic(n) or Adami(n)",
+    );
+    refused(
+        &["periodic=(x: true)"],
+        "periodic scenes need boundary Dynamic(n), Adami(n) or NoWalls",
+    );
+    refused(
+        &[
+            "boundary=NoWalls",
+            "obstacles=[Circle(x: 0.3, y: 0.05, radius: 0.02)]",
+            "periodic=(x: true)",
+        ],
+        "obstacles in periodic scenes are not supported yet",
+    );
+    refused(
+        &["background_pressure=-1.0"],
+        "`background_pressure` must be ≥ 0 Pa, got -1",
+    );
+    refused(
+        &["background_pressure=100.0"],
+        "a background pressure needs free_surface: Off (a free surface has p = 0)",
+    );
+    refused(
+        &["initial_flow=TaylorGreen(1.0)"],
+        "TaylorGreen(1) needs U > 0 and a box periodic in x and y",
+    );
+    refused(
+        &["time_stepping=Adaptive(1.5)"],
+        "`Adaptive(cfl)` needs 0 < cfl ≤ 1, got 1.5",
+    );
+    refused(
+        &["integrator=Verlet(0)"],
+        "`Verlet(n)` needs n ≥ 1 (a forward-Euler step every n steps)",
+    );
+    refused(
+        &["density_diffusion=Fourtakas(2.0)"],
+        "the δ-SPH coefficient δ must be in (0, 1], got 2",
+    );
+    refused(
+        &["viscous_model=Artificial(-0.1)"],
+        "the artificial viscosity α must be in [0, 1], got -0.1",
     );
 }
