@@ -4,6 +4,7 @@
 //! Runs are driven through the library (scene text plus `--set`-style overrides, then
 //! [`Simulation`]), so what is validated is exactly what the command line runs.
 
+pub mod analytic;
 pub mod dambreak;
 pub mod metrics;
 pub mod report;

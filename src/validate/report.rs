@@ -467,6 +467,9 @@ pub fn build(o: &Options) -> Result<PathBuf, String> {
     // 6. Run time against error.
     md += &bench_section(dir, &square, finest.as_ref(), &tanks)?;
 
+    // 7. Analytic flows on periodic boxes.
+    md += &analytic_section(o, dir)?;
+
     let path = dir.join("report.md");
     crate::output::atomic::write_bytes_atomic(&path, md.as_bytes())
         .map_err(|e| format!("{}: {e}", path.display()))?;
@@ -600,5 +603,53 @@ fn sweep_section(o: &Options, ref1: &Reference) -> Result<String, String> {
         // Print each row as it is measured: the sweep is long.
         eprint!("{}", &md[row_start..]);
     }
+    Ok(md)
+}
+
+/// Taylor–Green and Poiseuille at two or three resolutions: error against the exact solution
+/// and wall time, with a run-time-against-error figure.
+fn analytic_section(o: &Options, dir: &Path) -> Result<String, String> {
+    use super::analytic::{poiseuille, taylor_green};
+    eprintln!("analytic flows");
+    let tg_cells: &[u32] = if o.quick { &[25, 50] } else { &[25, 50, 100] };
+    let po_cells: &[u32] = if o.quick { &[10, 20] } else { &[10, 20, 40] };
+    let mut runs = Vec::new();
+    for &c in tg_cells {
+        runs.push(taylor_green(&o.root, c)?);
+    }
+    for &c in po_cells {
+        runs.push(poiseuille(&o.root, c)?);
+    }
+    let mut md = String::from(
+        "\n## 7. Analytic flows (periodic boxes)\n\nTaylor–Green vortex, Re = 100 on the unit box (`scenes/taylor_green.ron`), to t = 1 s: error = |u_max(t)/u_max(0) − e^(−8π²t/Re)| relative to the exact factor; second figure: the same for the kinetic energy (exact factor squared). Poiseuille flow between plates d = 1 mm apart (`scenes/poiseuille.ron`, Morris et al. 1997), steady: error = relative L2 of u(y) against F y (d − y)/(2ν); second figure: centre speed over the exact one. Neither uses particle shifting, which Taylor–Green needs to keep its particles ordered.\n\n| case | cells | wall s | error | second figure |\n|---|---|---|---|---|\n",
+    );
+    for r in &runs {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.1} | {:.4} | {:.4} |",
+            r.case, r.cells, r.wall, r.error, r.other
+        );
+    }
+    let curves: Vec<Curve> = ["Taylor–Green", "Poiseuille"]
+        .iter()
+        .map(|case| {
+            Curve::line(
+                case.to_string(),
+                runs.iter()
+                    .filter(|r| r.case == *case)
+                    .map(|r| (r.wall.max(1e-3), r.error.max(1e-6)))
+                    .collect(),
+            )
+        })
+        .collect();
+    md += "\n";
+    md += &figure(
+        dir,
+        "analytic_time_error.png",
+        "run time against error, analytic flows",
+        ("wall time (s)", "relative error"),
+        &curves,
+        (true, true),
+    )?;
     Ok(md)
 }
