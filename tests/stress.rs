@@ -10,7 +10,21 @@ use sph_ecs::simulation::Simulation;
 use std::path::Path;
 
 /// The presets to stress: scene files with the overrides that select them.
-const PRESETS: &[(&str, &[&str])] = &[("paper", &[])];
+const PRESETS: &[(&str, &[&str])] = &[("modern", MODERN), ("paper", &[])];
+
+/// scenes/dambreak_modern.ron's physics, as overrides of scenes/dambreak.ron.
+const MODERN: &[&str] = &[
+    "h_ratio=1.3",
+    "kernel=WendlandC2",
+    "viscosity=0.0",
+    "viscous_model=Artificial(0.02)",
+    "density_diffusion=Fourtakas(0.1)",
+    "sound_speed=FromDepth(100.0)",
+    "time_step=1.2e-4",
+    "cfl=0.2",
+    "boundary=Dynamic(3)",
+    "free_surface=Off",
+];
 
 fn scene(preset: &[&str], sets: &[&str]) -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/dambreak.ron");
