@@ -61,34 +61,19 @@ fn a_uniform_stream_through_a_periodic_box_stays_exactly_uniform() {
 
 #[test]
 fn poiseuille_flow_reaches_the_parabola() {
-    let scene = load("poiseuille.ron", &["snapshots=[]"]);
-    let mut sim = Simulation::new(&scene);
-    for _ in 0..scene.step_count() {
-        sim.step().unwrap();
-    }
-    let (d, nu, f) = (1e-3, 1e-6, 1e-4);
-    let (mut num, mut den, mut umax) = (0.0, 0.0, 0.0f64);
-    let mut q = sim.world.query::<(&Kind, &Position, &Velocity)>();
-    for (k, x, v) in q.iter(&sim.world) {
-        if *k == Kind::Fluid {
-            let exact = f / (2.0 * nu) * x.0.y * (d - x.0.y);
-            num += (v.0.x - exact).powi(2);
-            den += exact * exact;
-            umax = umax.max(v.0.x);
-            assert!(v.0.y.abs() < 1e-3 * f * d * d / nu, "no cross flow");
-        }
-    }
-    let l2 = (num / den).sqrt();
-    let centre = f * d * d / (8.0 * nu);
+    // The validation case itself, at d/20 (scenes/poiseuille.ron).
+    let r =
+        sph_ecs::validate::analytic::poiseuille(Path::new(env!("CARGO_MANIFEST_DIR")), 20).unwrap();
     eprintln!(
-        "Poiseuille at d/20: relative L2 error {l2:.4}, centre speed {:.4} of exact",
-        umax / centre
+        "Poiseuille at d/20: relative L2 error {:.4}, centre speed {:.4} of exact",
+        r.error, r.other
     );
     // Measured 0.055 and 1.05 at d/20 (5.1 % at d/40): the no-slip walls leave a 5 % over-speed.
-    assert!(l2 < 0.08, "relative L2 error {l2}");
+    assert!(r.error < 0.08, "relative L2 error {}", r.error);
     assert!(
-        (umax / centre - 1.0).abs() < 0.08,
-        "centre speed {umax} vs {centre}"
+        (r.other - 1.0).abs() < 0.08,
+        "centre speed ratio {}",
+        r.other
     );
 }
 

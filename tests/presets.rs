@@ -316,13 +316,7 @@ fn still_tank_stays_still_for_each_preset_and_integrator() {
 fn short_dam_break_stays_finite_for_each_preset_and_integrator() {
     let reference = dambreak::Reference::load(Path::new(env!("CARGO_MANIFEST_DIR")), 1).unwrap();
     for p in variants() {
-        let mut sets = vec!["end=Tn(1.0)".to_string(), "snapshots=[]".to_string()];
-        // Without δ-SPH the modern physics lets two front particles close to 0.019 l0 at
-        // tn ≈ 0.88 (measured, with cell search and with lists alike): the pairing health check
-        // would stop it. This test is about staying finite, so that check is off for those.
-        if p.name.contains(" Off ") {
-            sets.push("health.min_distance=0.0".to_string());
-        }
+        let sets = vec!["end=Tn(1.0)".to_string(), "snapshots=[]".to_string()];
         let scene = sph_ecs::validate::scene_at(&root(), &p, &sets, Some(0.01)).unwrap();
         let r = sph_ecs::validate::run_scene(&scene, &p.name, 0.005, &[]);
         assert!(r.failure.is_none(), "{}: {:?}", p.name, r.failure);

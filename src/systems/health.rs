@@ -83,8 +83,9 @@ pub struct HealthConfig {
     /// compressible SPH assumes |u| ≲ 0.1 C; a particle at half of C has blown up.
     pub max_speed: f64,
     /// Smallest allowed distance from a fluid particle to any other particle, as a fraction of
-    /// the spacing l0 [0.02]; 0 switches the check off. 0.1 l0 stopped the shipped dam breaks in
-    /// ordinary splashing (pairs at 0.097 l0), so the default only catches real collapses.
+    /// the spacing l0 [0: off]. Opt-in: the shipped dam breaks pair particles in ordinary flow
+    /// (0.097 l0 in the paper preset's splashes, 0.02 l0 near the wall in the modern preset at
+    /// a/l0 = 40), so any default would stop them.
     pub min_distance: f64,
     /// What to do on a failure [Stop].
     pub action: HealthAction,
@@ -97,7 +98,7 @@ impl Default for HealthConfig {
         HealthConfig {
             density_band: (0.7, 1.3),
             max_speed: 0.5,
-            min_distance: 0.02,
+            min_distance: 0.0,
             action: HealthAction::Stop,
             checkpoint_every: None,
         }
