@@ -184,6 +184,9 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
         },
         None => Simulation::new(scene),
     };
+    if resume.is_some() {
+        restore_gauge_rows(&mut sim, &opts.out.join("gauges.csv"));
+    }
     let info = sim.info();
     let dt = scene.time_step;
     let steps = scene.step_count();
@@ -465,6 +468,32 @@ fn remove_previous_results(dir: &Path) -> Vec<PathBuf> {
     }
     removed.sort();
     removed
+}
+
+/// On a resume, takes back the gauge rows up to the checkpoint's time from the `gauges.csv` the
+/// interrupted run wrote (checkpoints do not carry them), so rewriting the file loses nothing.
+fn restore_gauge_rows(sim: &mut Simulation, path: &Path) {
+    let now = sim.clock().time;
+    let Some(mut log) = sim.world.get_resource_mut::<crate::gauges::GaugeLog>() else {
+        return;
+    };
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return;
+    };
+    let mut lines = text.lines();
+    if lines.next() != Some(log.header().as_str()) {
+        return; // another scene's gauges: start afresh
+    }
+    log.rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|c| c.parse::<f64>())
+                .collect::<Result<Vec<f64>, _>>()
+        })
+        .take_while(|r| r.is_ok())
+        .flatten()
+        .filter(|r| r.first().is_some_and(|t| *t <= now * (1.0 + 1e-12)))
+        .collect();
 }
 
 /// Writes `gauges.csv` when the scene has gauges or obstacles.

@@ -237,6 +237,7 @@ fn the_cli_resumes_to_the_same_files() {
     assert!(leg2.status.success(), "{leg2:?}");
     for f in [
         "timeseries.csv",
+        "gauges.csv",
         "particles.pvd",
         "particles_tn00.200.vtu",
         "particles_tn00.400.vtu",
