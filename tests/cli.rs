@@ -117,3 +117,47 @@ fn plan_prints_the_order_and_skips() {
     );
     assert!(i("momentum<") < i("symplectic") && i("symplectic") < i("writeback"));
 }
+
+#[test]
+fn an_adaptive_run_ends_by_time_and_writes_its_snapshots() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("adaptive");
+    let modern = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/dambreak_modern.ron");
+    let status = sph()
+        .args([
+            modern.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args([
+            "--set",
+            "time_stepping=Adaptive(0.2)",
+            "--set",
+            "end=Tn(0.3)",
+        ])
+        .args(["--set", "snapshots=[Tn(0.1), Tn(0.3)]"])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let last: Vec<f64> = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect();
+    // The run stops on the first step at or past tn = 0.3; a step is at most 1.2e-4 s (tn 0.0119).
+    assert!(
+        last[1] >= 0.3 && last[1] < 0.3 + 0.012,
+        "ended at tn = {}",
+        last[1]
+    );
+    let vtus = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".vtu"))
+        .count();
+    assert_eq!(vtus, 2);
+}
