@@ -608,6 +608,10 @@ impl<'a> Outputs<'a> {
         let path = self.dir.join("timeseries.csv");
         csv::write_series(&path, &self.samples)?;
         self.files.push(path);
+        // A surge front needs gravity and a column that can spread: not a periodic box.
+        if scene.gravity == 0.0 || scene.periodic.x {
+            return Ok(());
+        }
         // Martin & Moyce's axes: T = t·sqrt(g/a), Z = x/a with a the column width.
         let a = scene.column.width;
         let rate = (scene.gravity / a).sqrt();

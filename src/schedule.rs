@@ -195,6 +195,31 @@ impl Plan {
         });
     }
 
+    /// Adds an entry before the others of its set (a system ordered before the set's own).
+    pub fn push_first(
+        &mut self,
+        schedule: &'static str,
+        set: impl std::fmt::Debug,
+        system: impl Into<String>,
+        when: RunWhen,
+    ) {
+        let set = format!("{set:?}");
+        let at = self
+            .entries
+            .iter()
+            .position(|e| e.schedule == schedule && e.set == set)
+            .unwrap_or(self.entries.len());
+        self.entries.insert(
+            at,
+            PlanEntry {
+                schedule,
+                set,
+                system: system.into(),
+                when,
+            },
+        );
+    }
+
     /// The systems that run for these features, in order.
     pub fn running(&self, f: &Features, n: &SceneFeatures) -> Vec<&PlanEntry> {
         self.entries.iter().filter(|e| e.when.holds(f, n)).collect()
@@ -381,10 +406,10 @@ impl SphPlugin for PeriodicPlugin {
             "add_periodic_images",
             RunWhen::Always,
         );
-        p.push(
+        p.push_first(
             "stage",
             StageSystems::Density,
-            "refresh_periodic_images (before density)",
+            "refresh_periodic_images",
             RunWhen::Always,
         );
         p.push(
