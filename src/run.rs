@@ -221,18 +221,23 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
 
     let rate = scene.time_rate();
     let mut snap_steps: Vec<u64> = Vec::new();
+    // With an adaptive step the snapshots are taken at their times in seconds.
+    let mut snap_times: Vec<f64> = Vec::new();
     for t in &scene.snapshots {
         let k = (t.seconds(rate) / dt).round() as u64;
-        if k > steps {
+        if t.seconds(rate) > scene.end_seconds() * (1.0 + 1e-12) || k > steps {
             say(format!(
                 "note: snapshot at {t:?} is after the end of the run; skipped"
             ));
         } else {
             snap_steps.push(k);
+            snap_times.push(t.seconds(rate));
         }
     }
     snap_steps.sort_unstable();
     snap_steps.dedup();
+    snap_times.sort_by(f64::total_cmp);
+    snap_times.dedup();
 
     let mut out = Outputs::new(loaded, opts, sim.info().mass);
     if let Some(ck) = &resume {
@@ -255,6 +260,11 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
             ProgressBar::hidden()
         };
     let checkpoint_every = opts.checkpoint_every.or(scene.health.checkpoint_every);
+    // A scene checkpoints cannot save yet is refused now, not after the run has computed.
+    if checkpoint_every.is_some() {
+        capture(&mut sim.world, scene, out.driver_state())
+            .map_err(|e| RunError::Input(e.to_string()))?;
+    }
     let checkpoint_path = opts.out.join(CHECKPOINT_FILE);
     let mut last_checkpoint: Option<PathBuf> = None;
     let mut checkpoint_clock = Instant::now();
@@ -282,7 +292,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
             let want_sample = k % every == 0 || done;
             let want_snap = next_snap < snap_steps.len()
                 && if adaptive {
-                    now >= snap_steps[next_snap] as f64 * dt * (1.0 - 1e-12)
+                    next_snap < snap_times.len() && now >= snap_times[next_snap] * (1.0 - 1e-12)
                 } else {
                     snap_steps[next_snap] == k
                 };
@@ -310,9 +320,17 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
             None => false,
         };
         if due || interrupted {
-            let ck = capture(&mut sim.world, scene, out.driver_state())?;
-            ck.write(&checkpoint_path)?;
-            last_checkpoint = Some(checkpoint_path.clone());
+            match capture(&mut sim.world, scene, out.driver_state()) {
+                Ok(ck) => {
+                    ck.write(&checkpoint_path)?;
+                    // The gauge rows are not in the checkpoint: the file holds them for a resume.
+                    write_gauges(&sim, &opts.out)?;
+                    last_checkpoint = Some(checkpoint_path.clone());
+                }
+                // On Ctrl-C the snapshot and the CSVs below still matter more than the checkpoint.
+                Err(e) if interrupted => say(format!("note: no checkpoint written: {e}")),
+                Err(e) => return Err(e.into()),
+            }
             checkpoint_clock = Instant::now();
         }
         if interrupted && !done {

@@ -399,6 +399,12 @@ impl SphPlugin for PeriodicPlugin {
                 .after(writeback::writeback),
         );
         add_stage_systems(world, refresh_periodic_images.before(StageSystems::Density));
+        add_stage_systems(
+            world,
+            refresh_image_walls
+                .after(StageSystems::Ghosts)
+                .before(StageSystems::FreeSurface),
+        );
         let p = &mut plan(world);
         p.push(
             "step",
@@ -412,6 +418,8 @@ impl SphPlugin for PeriodicPlugin {
             "refresh_periodic_images",
             RunWhen::Always,
         );
+        let what = "refresh_image_walls (after the wall state)";
+        p.push("stage", StageSystems::Ghosts, what, RunWhen::Always);
         p.push(
             "step",
             StepSystems::Writeback,

@@ -161,3 +161,30 @@ fn an_adaptive_run_ends_by_time_and_writes_its_snapshots() {
         .count();
     assert_eq!(vtus, 2);
 }
+
+#[test]
+fn a_scene_checkpoints_cannot_save_is_refused_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("obstacle");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/dambreak_obstacle.ron");
+    let run = sph()
+        .args([
+            scene.to_str().unwrap(),
+            "--quiet",
+            "--checkpoint-every",
+            "50",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&run.stderr).contains("cannot checkpoint"),
+        "{run:?}"
+    );
+    assert!(
+        !out.join("timeseries.csv").exists(),
+        "refused before computing anything"
+    );
+}

@@ -109,3 +109,45 @@ fn taylor_green_runs_periodically_and_loses_energy() {
         "{plan}"
     );
 }
+
+#[test]
+fn images_are_not_health_checked_and_adami_walls_respect_the_background_pressure() {
+    // Review findings: images' one-sided accelerations once stopped a healthy run, and the Adami
+    // wall density was inverted with the background pressure in it (wall ρ 1346 kg/m³).
+    let tg = load(
+        "taylor_green.ron",
+        &[
+            "background_pressure=2e5",
+            "end=Seconds(0.01)",
+            "snapshots=[]",
+        ],
+    );
+    let mut sim = Simulation::new(&tg);
+    for _ in 0..tg.step_count() {
+        sim.step().expect("a healthy periodic run");
+    }
+    let s = TinyWorld::scene(&[
+        "gravity=0.0",
+        "sound_speed=Fixed(10.0)",
+        "boundary=Adami(3)",
+        "ceiling=true",
+        "free_surface=Off",
+        "background_pressure=1e5",
+        "tank=(length: 0.1, height: 0.1)",
+        "column=(width: 0.1, height: 0.1)",
+        "h_ratio=1.3",
+        "kernel=WendlandC2",
+        "time_step=2e-4",
+    ]);
+    let mut sim = TinyWorld::from_scene(&s).into_simulation();
+    for _ in 0..5 {
+        sim.step()
+            .expect("water at rest in a closed box stays healthy");
+    }
+    let mut q = sim.world.query::<(&Kind, &Density)>();
+    for (k, rho) in q.iter(&sim.world) {
+        // Walls were 346 kg/m³ off before the fix; the fluid rings by about 0.1 % at the walls.
+        let band = if *k == Kind::Wall { 1.0 } else { 5.0 };
+        assert!((rho.0 - 1000.0).abs() < band, "{k:?} density {}", rho.0);
+    }
+}

@@ -299,6 +299,9 @@ fn particle_check(a: &SolverArrays, l: &Limits, i: usize) -> Option<String> {
     if !(pos.is_finite() && vel.is_finite() && rho.is_finite() && p.is_finite()) {
         return Some("non-finite value".to_string());
     }
+    if a.entity[i] == Entity::PLACEHOLDER {
+        return None; // a periodic image: its source is checked
+    }
     let kind = a.kind[i];
     if kind == Kind::Ghost {
         return None; // a ghost copies its wall particle, which is checked itself

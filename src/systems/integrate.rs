@@ -84,7 +84,9 @@ fn advance_clock(clock: &mut SimClock, ts: &mut TimeStep, arrays: &SolverArrays)
         None => clock.step as f64 * ts.dt,
     };
     if ts.adaptive.is_some() {
+        // Periodic images' one-sided accelerations do not count.
         ts.max_acc = (0..arrays.len())
+            .filter(|&i| arrays.entity[i] != Entity::PLACEHOLDER)
             .map(|i| arrays.acc[i].length() * arrays.fluid_mask[i])
             .fold(0.0, f64::max);
     }

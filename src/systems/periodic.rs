@@ -118,3 +118,18 @@ pub fn wrap_positions(pb: Res<PeriodicBox>, mut q: Query<&mut Position>) {
         }
     }
 }
+
+/// Copies the boundary state the Ghosts set computes (Adami pressure and density, no-slip
+/// velocity) from each image's source, so image walls agree with the walls they copy.
+pub fn refresh_image_walls(mut arrays: ResMut<SolverArrays>, pb: Res<PeriodicBox>) {
+    let a = &mut *arrays;
+    let has_dv = a.visc_dv.len() == a.len();
+    for &(img, src, _) in &pb.images {
+        let (i, s) = (img as usize, src as usize);
+        a.p[i] = a.p[s];
+        a.rho[i] = a.rho[s];
+        if has_dv {
+            a.visc_dv[i] = a.visc_dv[s];
+        }
+    }
+}

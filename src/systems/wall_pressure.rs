@@ -45,7 +45,9 @@ pub fn wall_pressure_stage<K: Kernel>(arrays: &mut SolverArrays, params: &SimPar
     for (w, pw) in wall_p.into_iter().enumerate() {
         if arrays.kind[w] == Kind::Wall {
             arrays.p[w] = pw;
-            arrays.rho[w] = eos.density(pw);
+            // The EOS is inverted without the background pressure the fluid's p carries.
+            let gauge = (pw - params.background_pressure).max(-0.99 * params.tait_b);
+            arrays.rho[w] = eos.density(gauge);
         }
     }
 }
