@@ -61,6 +61,24 @@ pub enum StageSystems {
     Integrate,
 }
 
+/// The step sets in their chained order (the plan and the debug checks walk them).
+pub const STEP_SETS: [StepSystems; 5] = [
+    StepSystems::First,
+    StepSystems::Neighbours,
+    StepSystems::Stages,
+    StepSystems::Writeback,
+    StepSystems::Last,
+];
+
+/// The stage sets in their chained order.
+pub const STAGE_SETS: [StageSystems; 5] = [
+    StageSystems::Density,
+    StageSystems::Ghosts,
+    StageSystems::FreeSurface,
+    StageSystems::Momentum,
+    StageSystems::Integrate,
+];
+
 /// The time integrator.
 #[derive(Resource, Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Integrator {
@@ -234,14 +252,7 @@ impl Plan {
             .map(|s| format!("{s:?}").to_lowercase())
             .collect();
         let _ = writeln!(s, "SphStep, once per time step:");
-        let step_sets = [
-            StepSystems::First,
-            StepSystems::Neighbours,
-            StepSystems::Stages,
-            StepSystems::Writeback,
-            StepSystems::Last,
-        ];
-        for (i, set) in step_sets.iter().enumerate() {
+        for (i, set) in STEP_SETS.iter().enumerate() {
             let _ = writeln!(s, "  {}. {set:?}", i + 1);
             if *set == StepSystems::Stages {
                 let _ = writeln!(
@@ -250,14 +261,7 @@ impl Plan {
                     stages.len(),
                     stages.join(", ")
                 );
-                let stage_sets = [
-                    StageSystems::Density,
-                    StageSystems::Ghosts,
-                    StageSystems::FreeSurface,
-                    StageSystems::Momentum,
-                    StageSystems::Integrate,
-                ];
-                for (j, ss) in stage_sets.iter().enumerate() {
+                for (j, ss) in STAGE_SETS.iter().enumerate() {
                     let _ = writeln!(s, "       {}.{}. {ss:?}", i + 1, j + 1);
                     self.render_set(&mut s, "stage", &format!("{ss:?}"), (f, n), "            ");
                 }

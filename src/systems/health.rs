@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use crate::components::*;
 use crate::output::Snapshot;
 use crate::resources::{SimClock, SimParams};
-use crate::schedule::{Plan, SphStage, SphStep, StageSystems, StepSystems};
+use crate::schedule::{Plan, STAGE_SETS, SphStage, SphStep, StepSystems};
 use crate::setup::SetupInfo;
 use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 
@@ -510,15 +510,8 @@ fn systems_of(plan: Option<&Plan>, schedule: &str, set: &str) -> String {
 /// systems; [`check_health`] then stops the run with that name. The driver installs them in
 /// debug builds; they cost a pass over the arrays per set.
 pub fn install_finite_checks(world: &mut World) {
-    let stage_sets = [
-        StageSystems::Density,
-        StageSystems::Ghosts,
-        StageSystems::FreeSurface,
-        StageSystems::Momentum,
-        StageSystems::Integrate,
-    ];
     world.schedule_scope(SphStage, |_, schedule| {
-        for (k, set) in stage_sets.iter().copied().enumerate() {
+        for (k, set) in STAGE_SETS.iter().copied().enumerate() {
             let check = move |arrays: Res<SolverArrays>,
                               plan: Option<Res<Plan>>,
                               mut health: ResMut<Health>| {
@@ -534,7 +527,7 @@ pub fn install_finite_checks(world: &mut World) {
                 }
             };
             // A read-only diagnostic: it may run in any order with user systems between sets.
-            match stage_sets.get(k + 1) {
+            match STAGE_SETS.get(k + 1) {
                 Some(next) => {
                     schedule.add_systems(check.after(set).before(*next).ambiguous_with_all())
                 }
