@@ -83,6 +83,10 @@ pub struct SolverArrays {
     pub free_surface: Vec<bool>,
     /// (ghost slot, wall slot) pairs.
     pub ghosts: Vec<(u32, u32)>,
+    /// The per-particle factor the running pair loop reads, computed once per particle so no
+    /// pair divides by it: V = m/ρ (m²) in the density stage, p/ρ² (m⁵/(kg·s²)) in the momentum
+    /// stage.
+    pub pre: Vec<f64>,
     /// dρ/dt from the continuity equation, kg/m³/s.
     pub drho: Vec<f64>,
     /// Acceleration, m/s².

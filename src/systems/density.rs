@@ -136,6 +136,7 @@ impl DiffusionTerm for Fourtakas {
 }
 
 /// dρ_a/dt = Σ_b m_b (u_a − u_b)·∇_a W_ab (+ the diffusion term between fluid particles).
+/// Reads the volumes m/ρ from `arrays.pre` (see [`fill_volumes`]).
 #[inline(always)]
 pub fn continuity_rate<K: Kernel, D: DiffusionTerm>(
     arrays: &SolverArrays,
@@ -150,15 +151,14 @@ pub fn continuity_rate<K: Kernel, D: DiffusionTerm>(
         let grad = kernel.grad(rab, r);
         let m_b = arrays.mass[b];
         sum += m_b * (ua - arrays.vel[b]).dot(grad);
-        let rho_b = arrays.rho[b];
         let mask = fluid_a * arrays.fluid_mask[b];
         sum += mask
             * diff.pair(
                 rho_a,
-                rho_b,
+                arrays.rho[b],
                 y_a,
                 arrays.pos[b].y,
-                m_b / rho_b,
+                arrays.pre[b],
                 rab,
                 r,
                 grad,
@@ -167,8 +167,20 @@ pub fn continuity_rate<K: Kernel, D: DiffusionTerm>(
     sum
 }
 
+/// Fills `arrays.pre` with each particle's volume m/ρ, for the diffusion term.
+pub fn fill_volumes(arrays: &mut SolverArrays) {
+    let mut pre = std::mem::take(&mut arrays.pre);
+    pre.resize(arrays.len(), 0.0);
+    pre.par_iter_mut()
+        .zip(arrays.mass.par_iter().zip(&arrays.rho))
+        .with_min_len(PAR_MIN_LEN)
+        .for_each(|(v, (m, rho))| *v = m / rho);
+    arrays.pre = pre;
+}
+
 /// Sets p = EOS(ρ) on fluid and wall particles and dρ/dt on them; ghosts are left to the mirror.
 pub fn density_stage<K: Kernel, D: DiffusionTerm>(arrays: &mut SolverArrays, params: &SimParams) {
+    fill_volumes(arrays);
     let kernel = K::new(params.h);
     let diff = D::new(params);
     let eos = Tait {

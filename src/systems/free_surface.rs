@@ -1,22 +1,34 @@
 //! Free-surface detection, eqs. (19, 20): fluid with ρ < β ρ0 gets the ambient pressure.
 
 use bevy_ecs::prelude::*;
+use rayon::prelude::*;
 
 use crate::components::Kind;
 use crate::resources::SimParams;
-use crate::solver_arrays::SolverArrays;
+use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 
 /// Flags free-surface fluid particles and sets their pressure to 0 (gauge).
 pub fn free_surface_stage(arrays: &mut SolverArrays, params: &SimParams) {
     let threshold = params.beta * params.rho0;
-    let a = arrays;
-    for i in 0..a.len() {
-        let fs = a.kind[i] == Kind::Fluid && a.rho[i] < threshold;
-        a.free_surface[i] = fs;
-        if fs {
-            a.p[i] = 0.0;
-        }
-    }
+    let SolverArrays {
+        kind,
+        rho,
+        p,
+        free_surface,
+        ..
+    } = arrays;
+    let (kind, rho) = (&kind[..], &rho[..]);
+    free_surface
+        .par_iter_mut()
+        .zip(p.par_iter_mut())
+        .enumerate()
+        .with_min_len(PAR_MIN_LEN)
+        .for_each(|(i, (flag, p))| {
+            *flag = kind[i] == Kind::Fluid && rho[i] < threshold;
+            if *flag {
+                *p = 0.0;
+            }
+        });
 }
 
 /// System wrapper of [`free_surface_stage`].

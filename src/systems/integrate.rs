@@ -3,10 +3,11 @@
 //! with density terms where leapfrogging them does not.
 
 use bevy_ecs::prelude::*;
+use rayon::prelude::*;
 
 use crate::components::Kind;
 use crate::resources::{SimClock, SimParams, Stage, TimeStep};
-use crate::solver_arrays::SolverArrays;
+use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 
 /// One half of the symplectic step on the arrays; advances the clock after the corrector.
 ///
@@ -17,45 +18,66 @@ use crate::solver_arrays::SolverArrays;
 /// Wall particles never pull fluid: their density is kept ≥ ρ0 (p ≥ 0), as DualSPHysics does for
 /// its boundary particles. The paper is silent; without it, fluid sticks to the walls it leaves.
 pub fn symplectic_stage(a: &mut SolverArrays, dt: f64, rho0: f64, stage: Stage) {
-    let n = a.len();
+    let SolverArrays {
+        kind,
+        pos,
+        vel,
+        rho,
+        acc,
+        drho,
+        pos0,
+        vel0,
+        rho0: rho_start,
+        ..
+    } = a;
+    let (kind, acc, drho) = (&kind[..], &acc[..], &drho[..]);
     match stage {
         Stage::Predictor => {
-            a.pos0.clear();
-            a.pos0.extend_from_slice(&a.pos);
-            a.vel0.clear();
-            a.vel0.extend_from_slice(&a.vel);
-            a.rho0.clear();
-            a.rho0.extend_from_slice(&a.rho);
-            let h = 0.5 * dt;
-            for i in 0..n {
-                match a.kind[i] {
-                    Kind::Fluid => {
-                        a.vel[i] = a.vel0[i] + a.acc[i] * h;
-                        a.pos[i] = a.pos0[i] + a.vel0[i] * h;
-                        a.rho[i] = a.rho0[i] + a.drho[i] * h;
-                    }
-                    Kind::Wall => a.rho[i] = (a.rho0[i] + a.drho[i] * h).max(rho0),
-                    Kind::Ghost => {}
-                }
+            for (start, now) in [(&mut *pos0, &*pos), (&mut *vel0, &*vel)] {
+                start.clear();
+                start.extend_from_slice(now);
             }
+            rho_start.clear();
+            rho_start.extend_from_slice(rho);
+            let h = 0.5 * dt;
+            let (pos0, vel0, rho_start) = (&pos0[..], &vel0[..], &rho_start[..]);
+            pos.par_iter_mut()
+                .zip(vel.par_iter_mut())
+                .zip(rho.par_iter_mut())
+                .enumerate()
+                .with_min_len(PAR_MIN_LEN)
+                .for_each(|(i, ((x, u), r))| match kind[i] {
+                    Kind::Fluid => {
+                        *u = vel0[i] + acc[i] * h;
+                        *x = pos0[i] + vel0[i] * h;
+                        *r = rho_start[i] + drho[i] * h;
+                    }
+                    Kind::Wall => *r = (rho_start[i] + drho[i] * h).max(rho0),
+                    Kind::Ghost => {}
+                });
         }
         Stage::Corrector => {
-            for i in 0..n {
-                match a.kind[i] {
+            let (vel0, rho_start) = (&vel0[..], &rho_start[..]);
+            let pos0 = &pos0[..];
+            pos.par_iter_mut()
+                .zip(vel.par_iter_mut())
+                .zip(rho.par_iter_mut())
+                .enumerate()
+                .with_min_len(PAR_MIN_LEN)
+                .for_each(|(i, ((x, u), r))| match kind[i] {
                     Kind::Fluid => {
-                        let v = a.vel0[i] + a.acc[i] * dt;
-                        a.pos[i] = a.pos0[i] + (a.vel0[i] + v) * (0.5 * dt);
-                        a.vel[i] = v;
-                        let eps = -a.drho[i] / a.rho[i] * dt;
-                        a.rho[i] = a.rho0[i] * (2.0 - eps) / (2.0 + eps);
+                        let v = vel0[i] + acc[i] * dt;
+                        *x = pos0[i] + (vel0[i] + v) * (0.5 * dt);
+                        *u = v;
+                        let eps = -drho[i] / *r * dt;
+                        *r = rho_start[i] * (2.0 - eps) / (2.0 + eps);
                     }
                     Kind::Wall => {
-                        let eps = -a.drho[i] / a.rho[i] * dt;
-                        a.rho[i] = (a.rho0[i] * (2.0 - eps) / (2.0 + eps)).max(rho0);
+                        let eps = -drho[i] / *r * dt;
+                        *r = (rho_start[i] * (2.0 - eps) / (2.0 + eps)).max(rho0);
                     }
                     Kind::Ghost => {}
-                }
-            }
+                });
         }
         Stage::Full => debug_assert!(false, "the symplectic scheme has no single-stage step"),
     }

@@ -162,44 +162,64 @@ impl ViscousTerm for Artificial {
     }
 }
 
-/// du_a/dt for one fluid particle.
+/// du_a/dt for one fluid particle. Reads p/ρ² from `arrays.pre` (see [`fill_pressure_factors`]);
+/// `NO_SLIP` adds the walls' no-slip velocity `visc_dv` to the viscous term (a slip scene does
+/// not load it).
 #[inline(always)]
-pub fn acceleration<K: Kernel, V: ViscousTerm>(
+pub fn acceleration<K: Kernel, V: ViscousTerm, const NO_SLIP: bool>(
     a: &SolverArrays,
     kernel: &K,
     visc: &V,
     gravity: DVec2,
-    no_slip: f64,
     i: usize,
 ) -> DVec2 {
-    let (rho_a, ua) = (a.rho[i], a.vel[i]);
-    let pa = a.p[i] / (rho_a * rho_a);
+    let (rho_a, ua, pa) = (a.rho[i], a.vel[i], a.pre[i]);
     let mut acc = DVec2::ZERO;
     a.for_each_neighbour(i, kernel.support(), |b, rab, r| {
         let grad = kernel.grad(rab, r);
-        let (rho_b, m_b) = (a.rho[b], a.mass[b]);
-        acc -= grad * (m_b * (pa + a.p[b] / (rho_b * rho_b)));
-        acc += visc.pair(
-            m_b,
-            rho_a,
-            rho_b,
-            ua - a.vel[b] - a.visc_dv[b],
-            rab,
-            r,
-            grad,
-            // Slip walls: fluid neighbours only; no-slip walls shear too.
-            a.fluid_mask[b].max(no_slip),
-        );
+        let m_b = a.mass[b];
+        acc -= grad * (m_b * (pa + a.pre[b]));
+        let (uab, shear) = if NO_SLIP {
+            (ua - a.vel[b] - a.visc_dv[b], 1.0)
+        } else {
+            // Slip walls: fluid neighbours only.
+            (ua - a.vel[b], a.fluid_mask[b])
+        };
+        acc += visc.pair(m_b, rho_a, a.rho[b], uab, rab, r, grad, shear);
     });
     acc + gravity
 }
 
+/// Fills `arrays.pre` with each particle's p/ρ², for the pressure term.
+pub fn fill_pressure_factors(arrays: &mut SolverArrays) {
+    let mut pre = std::mem::take(&mut arrays.pre);
+    pre.resize(arrays.len(), 0.0);
+    pre.par_iter_mut()
+        .zip(arrays.p.par_iter().zip(&arrays.rho))
+        .with_min_len(PAR_MIN_LEN)
+        .for_each(|(f, (p, rho))| *f = p / (rho * rho));
+    arrays.pre = pre;
+}
+
 /// Sets the acceleration of every fluid particle (walls and ghosts do not move).
 pub fn momentum_stage<K: Kernel, V: ViscousTerm>(arrays: &mut SolverArrays, params: &SimParams) {
+    fill_pressure_factors(arrays);
+    if params.no_slip > 0.0 {
+        // Zero unless the no-slip system filled it this stage.
+        arrays.visc_dv.resize(arrays.len(), DVec2::ZERO);
+        accelerations::<K, V, true>(arrays, params);
+    } else {
+        accelerations::<K, V, false>(arrays, params);
+    }
+}
+
+/// The momentum loop over the fluid, for one choice of wall shear.
+fn accelerations<K: Kernel, V: ViscousTerm, const NO_SLIP: bool>(
+    arrays: &mut SolverArrays,
+    params: &SimParams,
+) {
     let kernel = K::new(params.h);
     let visc = V::new(params);
-    // Zero unless the no-slip system filled it this stage.
-    arrays.visc_dv.resize(arrays.len(), DVec2::ZERO);
     let mut acc = std::mem::take(&mut arrays.acc);
     let a = &*arrays;
     acc.par_iter_mut()
@@ -207,7 +227,7 @@ pub fn momentum_stage<K: Kernel, V: ViscousTerm>(arrays: &mut SolverArrays, para
         .with_min_len(PAR_MIN_LEN)
         .for_each(|(i, out)| {
             *out = if a.kind[i] == Kind::Fluid {
-                acceleration(a, &kernel, &visc, params.gravity, params.no_slip, i)
+                acceleration::<K, V, NO_SLIP>(a, &kernel, &visc, params.gravity, i)
             } else {
                 DVec2::ZERO
             };
