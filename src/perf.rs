@@ -15,7 +15,7 @@ use crate::simulation::Simulation;
 use crate::solver_arrays::SolverArrays;
 use crate::systems::density::{Fourtakas, NoDiffusion};
 use crate::systems::momentum::{Artificial, PaperLaminar};
-use crate::systems::{density, free_surface, ghosts, integrate, momentum};
+use crate::systems::{density, free_surface, ghosts, integrate, interactions, momentum};
 
 /// h/l0 of the benchmark cases (the h = 1.4 l0).
 pub const BENCH_H_RATIO: f64 = 1.4;
@@ -92,21 +92,44 @@ pub fn shuffle_fluid_storage(sim: &mut Simulation, seed: u64) {
     }
 }
 
-/// The density stage the scene's parameters call for (δ-SPH when δ > 0).
-fn density_of(a: &mut SolverArrays, params: &SimParams) {
-    if params.delta > 0.0 {
-        density::density_stage::<CubicSpline, Fourtakas>(a, params)
-    } else {
-        density::density_stage::<CubicSpline, NoDiffusion>(a, params)
+/// The separate density and momentum loops the scene's parameters call for (δ-SPH when δ > 0,
+/// artificial viscosity when α > 0): the reference the one-pass interactions are compared with.
+fn separate_loops(a: &mut SolverArrays, params: &SimParams) {
+    match (params.delta > 0.0, params.alpha > 0.0) {
+        (true, true) => {
+            density::density_stage::<CubicSpline, Fourtakas>(a, params);
+            momentum::momentum_stage::<CubicSpline, Artificial>(a, params);
+        }
+        (true, false) => {
+            density::density_stage::<CubicSpline, Fourtakas>(a, params);
+            momentum::momentum_stage::<CubicSpline, PaperLaminar>(a, params);
+        }
+        (false, true) => {
+            density::density_stage::<CubicSpline, NoDiffusion>(a, params);
+            momentum::momentum_stage::<CubicSpline, Artificial>(a, params);
+        }
+        (false, false) => {
+            density::density_stage::<CubicSpline, NoDiffusion>(a, params);
+            momentum::momentum_stage::<CubicSpline, PaperLaminar>(a, params);
+        }
     }
 }
 
-/// The momentum stage the scene's parameters call for (artificial viscosity when α > 0).
-fn momentum_of(a: &mut SolverArrays, params: &SimParams) {
-    if params.alpha > 0.0 {
-        momentum::momentum_stage::<CubicSpline, Artificial>(a, params)
-    } else {
-        momentum::momentum_stage::<CubicSpline, PaperLaminar>(a, params)
+/// The one-pass interactions the scene's parameters call for, as the schedule runs them.
+fn interactions_of(a: &mut SolverArrays, params: &SimParams) {
+    match (params.delta > 0.0, params.alpha > 0.0) {
+        (true, true) => {
+            interactions::interactions_stage::<CubicSpline, Fourtakas, Artificial>(a, params)
+        }
+        (true, false) => {
+            interactions::interactions_stage::<CubicSpline, Fourtakas, PaperLaminar>(a, params)
+        }
+        (false, true) => {
+            interactions::interactions_stage::<CubicSpline, NoDiffusion, Artificial>(a, params)
+        }
+        (false, false) => {
+            interactions::interactions_stage::<CubicSpline, NoDiffusion, PaperLaminar>(a, params)
+        }
     }
 }
 
@@ -119,10 +142,10 @@ pub fn bare_step(arrays: &mut SolverArrays, params: &SimParams) {
         .refresh_neighbours(params.support(), params.dt, false)
         .expect("finite positions inside the grid");
     for stage in [Stage::Predictor, Stage::Corrector] {
-        density_of(arrays, params);
+        density::eos_stage(arrays, params);
         ghosts::mirror_ghosts_stage(arrays);
         free_surface::free_surface_stage(arrays, params);
-        momentum_of(arrays, params);
+        interactions_of(arrays, params);
         integrate::symplectic_stage(arrays, params.dt, params.rho0, stage);
     }
 }
@@ -133,16 +156,17 @@ pub fn bare_step(arrays: &mut SolverArrays, params: &SimParams) {
 pub fn stage_times(sim: &mut Simulation, reps: usize) -> Vec<(&'static str, f64)> {
     use std::time::Instant;
     let params = sim.params().clone();
-    let mut best = vec![f64::INFINITY; 8];
+    let mut best = vec![f64::INFINITY; 9];
     let names = [
         "step (ECS, whole)",
         "refresh_neighbours",
-        "density",
+        "density (EOS)",
         "mirror_ghosts",
         "free_surface",
-        "momentum",
+        "interactions (dρ/dt + du/dt, one pass)",
         "symplectic",
         "gather+writeback+schedule (rest)",
+        "reference: separate density + momentum loops",
     ];
     for _ in 0..reps {
         let t = Instant::now();
@@ -160,12 +184,13 @@ pub fn stage_times(sim: &mut Simulation, reps: usize) -> Vec<(&'static str, f64)
             a.refresh_neighbours(params.support(), params.dt, false)
                 .expect("finite");
         });
-        time(&mut best[2], a, |a| density_of(a, &params));
+        time(&mut best[2], a, |a| density::eos_stage(a, &params));
         time(&mut best[3], a, ghosts::mirror_ghosts_stage);
         time(&mut best[4], a, |a| {
             free_surface::free_surface_stage(a, &params)
         });
-        time(&mut best[5], a, |a| momentum_of(a, &params));
+        time(&mut best[5], a, |a| interactions_of(a, &params));
+        time(&mut best[8], a, |a| separate_loops(a, &params));
         // Stepping the copy would desynchronise it from the components: time the predictor,
         // then restore what it wrote.
         let (pos, vel, rho) = (a.pos.clone(), a.vel.clone(), a.rho.clone());

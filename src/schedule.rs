@@ -16,11 +16,11 @@ use crate::resources::{Features, Stage};
 use crate::scene::{Diffusion, KernelChoice, ViscousModel};
 use crate::systems::density::{DiffusionTerm, Fourtakas, MolteniColagrossi, NoDiffusion};
 use crate::systems::health::{Health, check_health};
+use crate::systems::interactions::interactions;
 use crate::systems::momentum::{Artificial, Inviscid, Morris, PaperLaminar, ViscousTerm};
 use crate::systems::periodic::PeriodicBox;
 use crate::systems::{
-    density, free_surface, ghosts, integrate, momentum, neighbours, time_step, wall_pressure,
-    writeback,
+    density, free_surface, ghosts, integrate, neighbours, time_step, wall_pressure, writeback,
 };
 
 /// The schedule run once per time step.
@@ -125,6 +125,13 @@ pub enum RunWhen {
     AdaptiveDt,
     /// Walls are no-slip.
     NoSlip,
+    /// Density diffusion and a viscous term are on or off exactly as given.
+    Pairs {
+        /// A density-diffusion term is on.
+        diffusion: bool,
+        /// A viscous term is on.
+        viscous: bool,
+    },
     /// Not in the schedule at all, for the reason given (shown in the plan only).
     NotInScene(&'static str),
     /// The scene names this optional feature in its `features` list.
@@ -145,6 +152,9 @@ impl RunWhen {
             RunWhen::FreeSurface => f.free_surface,
             RunWhen::AdaptiveDt => f.adaptive_dt,
             RunWhen::NoSlip => f.no_slip,
+            RunWhen::Pairs { diffusion, viscous } => {
+                f.diffusion == diffusion && f.viscosity == viscous
+            }
             RunWhen::NotInScene(_) => false,
             RunWhen::Feature(name) => named.has(name),
         }
@@ -165,6 +175,12 @@ impl RunWhen {
             RunWhen::FreeSurface => "free_surface: Off",
             RunWhen::AdaptiveDt => "time_stepping: Fixed",
             RunWhen::NoSlip => "slip walls (no_slip: false)",
+            RunWhen::Pairs { diffusion, viscous } => match (diffusion, viscous) {
+                (false, false) => "the scene has density diffusion or a viscous term",
+                (false, true) => "the scene has density diffusion, or no viscous term",
+                (true, false) => "the scene has a viscous term, or no density diffusion",
+                (true, true) => "no density diffusion, or no viscous term (μ = 0, or α = 0)",
+            },
             RunWhen::NotInScene(why) => why,
             RunWhen::Feature(_) => "the feature is not in the scene's `features` list",
         }
@@ -597,11 +613,13 @@ impl SphPlugin for WritebackPlugin {
 }
 
 fn add_physics<K: Kernel>(stage: &mut Schedule, plan: &mut Plan, choice: PhysicsChoice) {
-    match choice.diffusion {
-        Diffusion::Off => add_density::<K, NoDiffusion>(stage, plan, false),
-        Diffusion::MolteniColagrossi(_) => add_density::<K, MolteniColagrossi>(stage, plan, true),
-        Diffusion::Fourtakas(_) => add_density::<K, Fourtakas>(stage, plan, true),
-    }
+    stage.add_systems(density::equation_of_state.in_set(StageSystems::Density));
+    plan.push(
+        "stage",
+        StageSystems::Density,
+        "equation_of_state (Tait EOS, eq. 12; dρ/dt is summed in the Momentum set)",
+        RunWhen::Always,
+    );
     stage.add_systems(
         (
             ghosts::mirror_ghosts.run_if(RunWhen::Ghosts.condition()),
@@ -643,71 +661,90 @@ fn add_physics<K: Kernel>(stage: &mut Schedule, plan: &mut Plan, choice: Physics
         "detect_free_surface (ρ < β ρ0 → p = 0)",
         RunWhen::FreeSurface,
     );
-    match choice.viscous {
-        ViscousModel::Laminar => add_momentum::<K, PaperLaminar>(stage, plan),
-        ViscousModel::Morris => add_momentum::<K, Morris>(stage, plan),
-        ViscousModel::Artificial(_) => add_momentum::<K, Artificial>(stage, plan),
+    match choice.diffusion {
+        Diffusion::Off => add_pairs_for::<K, NoDiffusion>(stage, plan, false, choice),
+        Diffusion::MolteniColagrossi(_) => {
+            add_pairs_for::<K, MolteniColagrossi>(stage, plan, true, choice)
+        }
+        Diffusion::Fourtakas(_) => add_pairs_for::<K, Fourtakas>(stage, plan, true, choice),
     }
 }
 
-/// The density system: the plain variant, and the δ-SPH variant `D` when the scene has one.
-fn add_density<K: Kernel, D: DiffusionTerm>(stage: &mut Schedule, plan: &mut Plan, chosen: bool) {
-    let plain = format!(
-        "density<{}, {}> (Tait EOS, continuity eq. 10)",
-        K::NAME,
-        NoDiffusion::NAME
-    );
-    if chosen {
+/// The pair pass with the scene's diffusion term `D`, for its viscous term.
+fn add_pairs_for<K: Kernel, D: DiffusionTerm>(
+    stage: &mut Schedule,
+    plan: &mut Plan,
+    diffusion: bool,
+    choice: PhysicsChoice,
+) {
+    match choice.viscous {
+        ViscousModel::Laminar => add_pairs::<K, D, PaperLaminar>(stage, plan, diffusion),
+        ViscousModel::Morris => add_pairs::<K, D, Morris>(stage, plan, diffusion),
+        ViscousModel::Artificial(_) => add_pairs::<K, D, Artificial>(stage, plan, diffusion),
+    }
+}
+
+/// The one-pass interactions (dρ/dt and du/dt): the variants without diffusion and without
+/// viscosity beside the scene's diffusion term `D` (when it has one) and viscous term `V`; each
+/// runs only when the features call for exactly it.
+fn add_pairs<K: Kernel, D: DiffusionTerm, V: ViscousTerm>(
+    stage: &mut Schedule,
+    plan: &mut Plan,
+    diffusion: bool,
+) {
+    let when = |diffusion, viscous| RunWhen::Pairs { diffusion, viscous };
+    let set = StageSystems::Momentum;
+    if diffusion {
         stage.add_systems(
             (
-                density::density::<K, NoDiffusion>.run_if(RunWhen::NoDiffusion.condition()),
-                density::density::<K, D>.run_if(RunWhen::Diffusion.condition()),
+                interactions::<K, NoDiffusion, Inviscid>.run_if(when(false, false).condition()),
+                interactions::<K, NoDiffusion, V>.run_if(when(false, true).condition()),
+                interactions::<K, D, Inviscid>.run_if(when(true, false).condition()),
+                interactions::<K, D, V>.run_if(when(true, true).condition()),
             )
                 .chain()
-                .in_set(StageSystems::Density),
+                .in_set(set),
         );
-        plan.push("stage", StageSystems::Density, plain, RunWhen::NoDiffusion);
-        let name = format!(
-            "density<{}, {}> (Tait EOS, continuity + diffusion)",
-            K::NAME,
-            D::NAME
-        );
-        plan.push("stage", StageSystems::Density, name, RunWhen::Diffusion);
     } else {
-        stage.add_systems(density::density::<K, NoDiffusion>.in_set(StageSystems::Density));
-        plan.push("stage", StageSystems::Density, plain, RunWhen::Always);
-        let why = RunWhen::NotInScene("density_diffusion: Off");
-        plan.push(
-            "stage",
-            StageSystems::Density,
-            "density with δ-SPH diffusion",
-            why,
+        stage.add_systems(
+            (
+                interactions::<K, NoDiffusion, Inviscid>.run_if(when(false, false).condition()),
+                interactions::<K, NoDiffusion, V>.run_if(when(false, true).condition()),
+            )
+                .chain()
+                .in_set(set),
         );
     }
-}
-
-/// The momentum system: the inviscid variant, and the scene's viscous variant `V`.
-fn add_momentum<K: Kernel, V: ViscousTerm>(stage: &mut Schedule, plan: &mut Plan) {
-    stage.add_systems(
-        (
-            momentum::momentum::<K, Inviscid>.run_if(RunWhen::Inviscid.condition()),
-            momentum::momentum::<K, V>.run_if(RunWhen::Viscous.condition()),
+    let name = |d: &str, v: &str| {
+        format!(
+            "interactions<{}, {d}, {v}> (continuity + momentum in one pass)",
+            K::NAME
         )
-            .chain()
-            .in_set(StageSystems::Momentum),
+    };
+    plan.push(
+        "stage",
+        set,
+        name(NoDiffusion::NAME, Inviscid::NAME),
+        when(false, false),
     );
-    let inviscid = format!(
-        "momentum<{}, {}> (pressure + gravity)",
-        K::NAME,
-        Inviscid::NAME
+    plan.push(
+        "stage",
+        set,
+        name(NoDiffusion::NAME, V::NAME),
+        when(false, true),
     );
-    plan.push("stage", StageSystems::Momentum, inviscid, RunWhen::Inviscid);
-    let viscous = format!(
-        "momentum<{}, {}> (pressure + viscosity + gravity)",
-        K::NAME,
-        V::NAME
-    );
-    plan.push("stage", StageSystems::Momentum, viscous, RunWhen::Viscous);
+    if diffusion {
+        plan.push(
+            "stage",
+            set,
+            name(D::NAME, Inviscid::NAME),
+            when(true, false),
+        );
+        plan.push("stage", set, name(D::NAME, V::NAME), when(true, true));
+    } else {
+        let why = RunWhen::NotInScene("density_diffusion: Off");
+        plan.push("stage", set, "interactions with δ-SPH diffusion", why);
+    }
 }
 
 /// The systems of a schedule in the order they execute, by short name; builds the schedule,

@@ -61,7 +61,7 @@ pub struct NeighbourLists {
 }
 
 /// Cell-sorted particle arrays; index `i` is the same particle in every array.
-#[derive(Resource, Default, Debug)]
+#[derive(Resource, Default, Debug, Clone)]
 pub struct SolverArrays {
     /// Entity of each slot, for the writeback.
     pub entity: Vec<Entity>,
@@ -83,10 +83,10 @@ pub struct SolverArrays {
     pub free_surface: Vec<bool>,
     /// (ghost slot, wall slot) pairs.
     pub ghosts: Vec<(u32, u32)>,
-    /// The per-particle factor the running pair loop reads, computed once per particle so no
-    /// pair divides by it: V = m/ρ (m²) in the density stage, p/ρ² (m⁵/(kg·s²)) in the momentum
-    /// stage.
-    pub pre: Vec<f64>,
+    /// Volume m/ρ, m², filled by the pair loops before they run so no pair divides by ρ_b.
+    pub vol: Vec<f64>,
+    /// p/ρ², m⁵/(kg·s²), filled like `vol`.
+    pub p_rho2: Vec<f64>,
     /// dρ/dt from the continuity equation, kg/m³/s.
     pub drho: Vec<f64>,
     /// Acceleration, m/s².

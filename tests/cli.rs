@@ -111,11 +111,11 @@ fn plan_prints_the_order_and_skips() {
         text.find(s)
             .unwrap_or_else(|| panic!("{s} missing from {text}"))
     };
-    assert!(i("rebuild_neighbours") < i("density<") && i("density<") < i("mirror_ghosts"));
-    assert!(
-        i("mirror_ghosts") < i("detect_free_surface") && i("detect_free_surface") < i("momentum<")
-    );
-    assert!(i("momentum<") < i("symplectic") && i("symplectic") < i("writeback"));
+    let eos = i("equation_of_state");
+    assert!(i("rebuild_neighbours") < eos && eos < i("mirror_ghosts"));
+    let pairs = i("interactions<");
+    assert!(i("mirror_ghosts") < i("detect_free_surface") && i("detect_free_surface") < pairs);
+    assert!(pairs < i("symplectic") && i("symplectic") < i("writeback"));
 }
 
 #[test]

@@ -29,10 +29,10 @@ fn step_and_stage_run_in_the_required_order() {
     .collect();
     assert!(s.windows(2).all(|p| p[0] < p[1]), "step order {step:?}");
     let names = [
-        "density",
+        "equation_of_state",
         "mirror_ghosts",
         "detect_free_surface",
-        "momentum",
+        "interactions",
         "symplectic",
     ];
     let g: Vec<usize> = names.iter().map(|n| position(&stage, n)).collect();
@@ -97,7 +97,7 @@ fn plan_says_why_systems_are_skipped() {
     );
     assert!(text.contains("skipped  detect_free_surface"), "{text}");
     assert!(
-        text.contains("runs     momentum<cubic spline, inviscid>"),
+        text.contains("runs     interactions<cubic spline, no diffusion, inviscid>"),
         "{text}"
     );
     assert!(text.contains("no viscous term"), "{text}");
@@ -107,11 +107,11 @@ fn plan_says_why_systems_are_skipped() {
         .plan();
     assert!(wet.contains("runs     mirror_ghosts"), "{wet}");
     assert!(
-        wet.contains("runs     momentum<cubic spline, laminar"),
+        wet.contains("runs     interactions<cubic spline, no diffusion, laminar"),
         "{wet}"
     );
     assert!(
-        wet.contains("skipped  momentum<cubic spline, inviscid>"),
+        wet.contains("skipped  interactions<cubic spline, no diffusion, inviscid>"),
         "{wet}"
     );
 }

@@ -344,3 +344,65 @@ fn gather_and_writeback_round_trip_every_component() {
         assert_eq!(w.get::<Density>(*e).0, 1000.0 + k as f64);
     }
 }
+
+/// The built-in schedule sums dρ/dt together with du/dt in one pass; it must give exactly what
+/// the density system followed by the momentum system gives, for every diffusion and viscous
+/// term, on a moving, splashing state with walls and ghosts.
+#[test]
+fn one_pass_interactions_equal_the_separate_density_and_momentum_loops() {
+    use sph_ecs::kernels::WendlandC2;
+    use sph_ecs::solver_arrays::SolverArrays;
+    use sph_ecs::systems::density::{DiffusionTerm, Fourtakas, MolteniColagrossi};
+    use sph_ecs::systems::interactions::interactions_stage;
+    use sph_ecs::systems::momentum::{
+        Artificial, Morris, PaperLaminar, ViscousTerm, momentum_stage,
+    };
+
+    fn compare<K: Kernel, D: DiffusionTerm, V: ViscousTerm>(a: &SolverArrays, p: &SimParams) {
+        let mut separate = a.clone();
+        density::density_stage::<K, D>(&mut separate, p);
+        ghosts::mirror_ghosts_stage(&mut separate);
+        free_surface::free_surface_stage(&mut separate, p);
+        momentum_stage::<K, V>(&mut separate, p);
+        let mut one = a.clone();
+        density::eos_stage(&mut one, p);
+        ghosts::mirror_ghosts_stage(&mut one);
+        free_surface::free_surface_stage(&mut one, p);
+        interactions_stage::<K, D, V>(&mut one, p);
+        let name = format!("{} / {} / {}", K::NAME, D::NAME, V::NAME);
+        assert!(
+            separate.drho.iter().any(|d| *d != 0.0),
+            "{name}: nothing to compare"
+        );
+        for i in 0..a.len() {
+            assert_eq!(
+                separate.drho[i].to_bits(),
+                one.drho[i].to_bits(),
+                "{name}: dρ/dt of {i}"
+            );
+            assert_eq!(separate.acc[i], one.acc[i], "{name}: du/dt of {i}");
+            assert_eq!(
+                separate.p[i].to_bits(),
+                one.p[i].to_bits(),
+                "{name}: p of {i}"
+            );
+        }
+    }
+
+    let mut sim = TinyWorld::from_scene(&TinyWorld::scene(&[])).into_simulation();
+    for _ in 0..300 {
+        sim.step().expect("healthy");
+    }
+    let mut p = sim.world.resource::<SimParams>().clone();
+    let a = sim.world.resource::<SolverArrays>().clone();
+    assert!(
+        a.vel.iter().any(|u| u.length() > 0.01),
+        "the column must be moving"
+    );
+    (p.delta, p.alpha, p.viscosity) = (0.1, 0.02, 1e-3);
+    compare::<CubicSpline, NoDiffusion, PaperLaminar>(&a, &p);
+    compare::<CubicSpline, Fourtakas, Artificial>(&a, &p);
+    compare::<WendlandC2, MolteniColagrossi, Morris>(&a, &p);
+    p.no_slip = 1.0;
+    compare::<WendlandC2, Fourtakas, Morris>(&a, &p);
+}

@@ -1,5 +1,6 @@
 //! Density stage: pressure from the Tait EOS and dρ/dt from the continuity equation (10), with
-//! an optional density-diffusion (δ-SPH) term chosen per scene as a type.
+//! an optional density-diffusion (δ-SPH) term chosen per scene as a type. The built-in schedule
+//! runs the EOS here and sums dρ/dt in the one-pass [`crate::systems::interactions`].
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -136,7 +137,7 @@ impl DiffusionTerm for Fourtakas {
 }
 
 /// dρ_a/dt = Σ_b m_b (u_a − u_b)·∇_a W_ab (+ the diffusion term between fluid particles).
-/// Reads the volumes m/ρ from `arrays.pre` (see [`fill_volumes`]).
+/// Reads the volumes m/ρ from `arrays.vol` (see [`fill_volumes`]).
 #[inline(always)]
 pub fn continuity_rate<K: Kernel, D: DiffusionTerm>(
     arrays: &SolverArrays,
@@ -158,7 +159,7 @@ pub fn continuity_rate<K: Kernel, D: DiffusionTerm>(
                 arrays.rho[b],
                 y_a,
                 arrays.pos[b].y,
-                arrays.pre[b],
+                arrays.vol[b],
                 rab,
                 r,
                 grad,
@@ -167,15 +168,41 @@ pub fn continuity_rate<K: Kernel, D: DiffusionTerm>(
     sum
 }
 
-/// Fills `arrays.pre` with each particle's volume m/ρ, for the diffusion term.
+/// Fills `arrays.vol` with each particle's volume m/ρ, for the diffusion term.
 pub fn fill_volumes(arrays: &mut SolverArrays) {
-    let mut pre = std::mem::take(&mut arrays.pre);
-    pre.resize(arrays.len(), 0.0);
-    pre.par_iter_mut()
+    let mut vol = std::mem::take(&mut arrays.vol);
+    vol.resize(arrays.len(), 0.0);
+    vol.par_iter_mut()
         .zip(arrays.mass.par_iter().zip(&arrays.rho))
         .with_min_len(PAR_MIN_LEN)
         .for_each(|(v, (m, rho))| *v = m / rho);
-    arrays.pre = pre;
+    arrays.vol = vol;
+}
+
+/// The equation of state of the density stage: p = EOS(ρ) (+ the background pressure) on fluid
+/// and wall particles; ghosts are left to the mirror.
+pub fn eos_stage(arrays: &mut SolverArrays, params: &SimParams) {
+    let eos = Tait {
+        rho0: params.rho0,
+        b: params.tait_b,
+        gamma: params.gamma,
+    };
+    let SolverArrays { kind, rho, p, .. } = arrays;
+    let (kind, rho) = (&kind[..], &rho[..]);
+    p.par_iter_mut()
+        .enumerate()
+        .with_min_len(PAR_MIN_LEN)
+        .for_each(|(i, p)| {
+            if kind[i] != Kind::Ghost {
+                *p = eos.pressure(rho[i]) + params.background_pressure;
+            }
+        });
+}
+
+/// System: the density stage of the built-in schedule, the equation of state; dρ/dt is summed
+/// with the acceleration in one pass over the pairs ([`crate::systems::interactions`]).
+pub fn equation_of_state(mut arrays: ResMut<SolverArrays>, params: Res<SimParams>) {
+    eos_stage(&mut arrays, &params);
 }
 
 /// Sets p = EOS(ρ) on fluid and wall particles and dρ/dt on them; ghosts are left to the mirror.
@@ -207,7 +234,9 @@ pub fn density_stage<K: Kernel, D: DiffusionTerm>(arrays: &mut SolverArrays, par
     arrays.p = p;
 }
 
-/// System: the density stage with kernel `K` and diffusion term `D`.
+/// System: the whole density stage with kernel `K` and diffusion term `D`, EOS and dρ/dt, for
+/// schedules that want dρ/dt before the momentum stage (the reference for the one-pass
+/// [`crate::systems::interactions`]).
 pub fn density<K: Kernel, D: DiffusionTerm>(
     mut arrays: ResMut<SolverArrays>,
     params: Res<SimParams>,

@@ -5,6 +5,7 @@ pub mod free_surface;
 pub mod ghosts;
 pub mod health;
 pub mod integrate;
+pub mod interactions;
 pub mod momentum;
 pub mod neighbours;
 pub mod periodic;

@@ -1,4 +1,5 @@
-//! Momentum, eq. (11): pressure gradient, the laminar viscous term, gravity.
+//! Momentum, eq. (11): pressure gradient, the viscous terms, gravity. The built-in schedule sums
+//! these pair terms in the one-pass [`crate::systems::interactions`].
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -162,7 +163,7 @@ impl ViscousTerm for Artificial {
     }
 }
 
-/// du_a/dt for one fluid particle. Reads p/ρ² from `arrays.pre` (see [`fill_pressure_factors`]);
+/// du_a/dt for one fluid particle. Reads p/ρ² from `arrays.p_rho2` (see [`fill_pressure_factors`]);
 /// `NO_SLIP` adds the walls' no-slip velocity `visc_dv` to the viscous term (a slip scene does
 /// not load it).
 #[inline(always)]
@@ -173,12 +174,12 @@ pub fn acceleration<K: Kernel, V: ViscousTerm, const NO_SLIP: bool>(
     gravity: DVec2,
     i: usize,
 ) -> DVec2 {
-    let (rho_a, ua, pa) = (a.rho[i], a.vel[i], a.pre[i]);
+    let (rho_a, ua, pa) = (a.rho[i], a.vel[i], a.p_rho2[i]);
     let mut acc = DVec2::ZERO;
     a.for_each_neighbour(i, kernel.support(), |b, rab, r| {
         let grad = kernel.grad(rab, r);
         let m_b = a.mass[b];
-        acc -= grad * (m_b * (pa + a.pre[b]));
+        acc -= grad * (m_b * (pa + a.p_rho2[b]));
         let (uab, shear) = if NO_SLIP {
             (ua - a.vel[b] - a.visc_dv[b], 1.0)
         } else {
@@ -190,15 +191,15 @@ pub fn acceleration<K: Kernel, V: ViscousTerm, const NO_SLIP: bool>(
     acc + gravity
 }
 
-/// Fills `arrays.pre` with each particle's p/ρ², for the pressure term.
+/// Fills `arrays.p_rho2` with each particle's p/ρ², for the pressure term.
 pub fn fill_pressure_factors(arrays: &mut SolverArrays) {
-    let mut pre = std::mem::take(&mut arrays.pre);
-    pre.resize(arrays.len(), 0.0);
-    pre.par_iter_mut()
+    let mut f = std::mem::take(&mut arrays.p_rho2);
+    f.resize(arrays.len(), 0.0);
+    f.par_iter_mut()
         .zip(arrays.p.par_iter().zip(&arrays.rho))
         .with_min_len(PAR_MIN_LEN)
         .for_each(|(f, (p, rho))| *f = p / (rho * rho));
-    arrays.pre = pre;
+    arrays.p_rho2 = f;
 }
 
 /// Sets the acceleration of every fluid particle (walls and ghosts do not move).
@@ -235,7 +236,8 @@ fn accelerations<K: Kernel, V: ViscousTerm, const NO_SLIP: bool>(
     arrays.acc = acc;
 }
 
-/// System: the momentum stage with kernel `K` and viscous term `V`.
+/// System: the momentum stage alone with kernel `K` and viscous term `V`, for schedules that sum
+/// dρ/dt in the density stage (the reference for the one-pass [`crate::systems::interactions`]).
 pub fn momentum<K: Kernel, V: ViscousTerm>(
     mut arrays: ResMut<SolverArrays>,
     params: Res<SimParams>,
