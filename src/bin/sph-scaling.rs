@@ -37,6 +37,10 @@ struct Args {
     /// Timed wall seconds per measurement (at least 3 steps are timed).
     #[arg(long, default_value_t = 4.0)]
     seconds: f64,
+    /// Measurements of each (size, threads) pair, interleaved across thread counts; the table
+    /// gives the median and the range (this machine's speed drifts by up to ±30 % over minutes).
+    #[arg(long, default_value_t = 3)]
+    repeat: usize,
     /// Untimed steps before timing.
     #[arg(long, default_value_t = 5)]
     warmup: usize,
@@ -157,6 +161,41 @@ fn child(per_side: u32, threads: usize, args: &Args) -> Result<()> {
     })
 }
 
+/// One measurement in a child process of this binary, so its peak RSS is its own.
+fn measure(
+    exe: &std::path::Path,
+    per_side: u32,
+    threads: usize,
+    args: &Args,
+    size: &str,
+) -> Result<Row> {
+    let out = Command::new(exe)
+        .args(["--child", &per_side.to_string(), &threads.to_string()])
+        .args(["--seconds", &args.seconds.to_string()])
+        .args(["--warmup", &args.warmup.to_string()])
+        .args(["--neighbours", &args.neighbours])
+        .output()?;
+    if !out.status.success() {
+        bail!(
+            "measurement {size} × {threads} threads failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let text = String::from_utf8(out.stdout)?;
+    let f: Vec<&str> = text.trim().split(',').collect();
+    if f.len() != 6 {
+        bail!("unexpected child output `{text}`");
+    }
+    Ok(Row {
+        fluid: f[0].parse()?,
+        particles: f[1].parse()?,
+        threads: f[2].parse()?,
+        steps: f[3].parse()?,
+        seconds: f[4].parse()?,
+        peak_rss: f[5].parse()?,
+    })
+}
+
 /// Prints where one step's time goes, stage by stage, on one thread.
 fn stages(args: &Args) -> Result<()> {
     let mode = parse_mode(&args.neighbours)?;
@@ -207,7 +246,7 @@ fn main() -> Result<()> {
     let exe = std::env::current_exe()?;
     let mut rows = Vec::new();
     println!(
-        "{:>9} {:>9} {:>7} {:>6} {:>14} {:>12} {:>10} {:>8} {:>8}",
+        "{:>9} {:>9} {:>7} {:>6} {:>14} {:>12} {:>10} {:>8} {:>8}   (range of {} runs)",
         "fluid",
         "particles",
         "threads",
@@ -216,45 +255,34 @@ fn main() -> Result<()> {
         "ns/p-eval",
         "peak MiB",
         "B/part",
-        "speedup"
+        "speedup",
+        args.repeat.max(1)
     );
+    let mut ranges = Vec::new();
     for size in &args.sizes {
         let per_side = per_side_for(parse_count(size)?);
+        let mut runs: Vec<Vec<Row>> = args.threads.iter().map(|_| Vec::new()).collect();
+        for _ in 0..args.repeat.max(1) {
+            for (k, &threads) in args.threads.iter().enumerate() {
+                runs[k].push(measure(&exe, per_side, threads, &args, size)?);
+            }
+        }
         let mut one_thread: Option<f64> = None;
-        for &threads in &args.threads {
-            let out = Command::new(&exe)
-                .args(["--child", &per_side.to_string(), &threads.to_string()])
-                .args(["--seconds", &args.seconds.to_string()])
-                .args(["--warmup", &args.warmup.to_string()])
-                .args(["--neighbours", &args.neighbours])
-                .output()?;
-            if !out.status.success() {
-                bail!(
-                    "measurement {size} × {threads} threads failed: {}",
-                    String::from_utf8_lossy(&out.stderr)
-                );
-            }
-            let text = String::from_utf8(out.stdout)?;
-            let f: Vec<&str> = text.trim().split(',').collect();
-            if f.len() != 6 {
-                bail!("unexpected child output `{text}`");
-            }
-            let row = Row {
-                fluid: f[0].parse()?,
-                particles: f[1].parse()?,
-                threads: f[2].parse()?,
-                steps: f[3].parse()?,
-                seconds: f[4].parse()?,
-                peak_rss: f[5].parse()?,
-            };
-            if threads == 1 {
+        for (k, mut measured) in runs.into_iter().enumerate() {
+            measured.sort_by(|a, b| a.evals_per_s().total_cmp(&b.evals_per_s()));
+            let (lo, hi) = (
+                measured[0].evals_per_s(),
+                measured[measured.len() - 1].evals_per_s(),
+            );
+            let row = measured.swap_remove(measured.len() / 2);
+            if args.threads[k] == 1 {
                 one_thread = Some(row.evals_per_s());
             }
             let speedup = one_thread.map_or(String::from("-"), |b| {
                 format!("{:.2}", row.evals_per_s() / b)
             });
             println!(
-                "{:>9} {:>9} {:>7} {:>6} {:>14.4e} {:>12.1} {:>10.1} {:>8.0} {:>8}",
+                "{:>9} {:>9} {:>7} {:>6} {:>14.4e} {:>12.1} {:>10.1} {:>8.0} {:>8}   ({:.2e}..{:.2e})",
                 row.fluid,
                 row.particles,
                 row.threads,
@@ -263,18 +291,21 @@ fn main() -> Result<()> {
                 row.ns_per_eval(),
                 row.peak_rss as f64 / (1 << 20) as f64,
                 row.bytes_per_particle(),
-                speedup
+                speedup,
+                lo,
+                hi
             );
             rows.push(row);
+            ranges.push((lo, hi));
         }
     }
 
     let mut csv = String::from(
-        "fluid,particles,threads,steps,seconds,particle_evals_per_s,ns_per_particle_eval,peak_rss_bytes,bytes_per_particle\n",
+        "fluid,particles,threads,steps,seconds,particle_evals_per_s,ns_per_particle_eval,peak_rss_bytes,bytes_per_particle,min_evals_per_s,max_evals_per_s\n",
     );
-    for r in &rows {
+    for (r, (lo, hi)) in rows.iter().zip(&ranges) {
         csv.push_str(&format!(
-            "{},{},{},{},{:.6},{:.6e},{:.3},{},{:.1}\n",
+            "{},{},{},{},{:.6},{:.6e},{:.3},{},{:.1},{lo:.6e},{hi:.6e}\n",
             r.fluid,
             r.particles,
             r.threads,
