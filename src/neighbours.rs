@@ -33,6 +33,11 @@ pub struct CellGrid {
 const MAX_CELLS_PER_PARTICLE: usize = 64;
 
 impl CellGrid {
+    /// Heap bytes of the grid's vectors.
+    pub fn heap_bytes(&self) -> usize {
+        (self.cell_start.capacity() + self.cell_of.capacity()) * std::mem::size_of::<u32>()
+    }
+
     /// Buckets `points` into cells of size `cell`; writes into `order` the input index of each
     /// sorted slot (a counting sort, stable, so equal cells keep input order).
     pub fn build(

@@ -139,6 +139,38 @@ impl SolverArrays {
         self.pos.is_empty()
     }
 
+    /// Heap bytes held by the arrays, the lists and the grid (capacities, not lengths), for the
+    /// memory accounting of docs/PERFORMANCE.md.
+    pub fn heap_bytes(&self) -> usize {
+        fn b<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        let l = &self.lists;
+        b(&self.entity)
+            + b(&self.kind)
+            + b(&self.fluid_mask)
+            + b(&self.pos)
+            + b(&self.vel)
+            + b(&self.rho)
+            + b(&self.p)
+            + b(&self.mass)
+            + b(&self.free_surface)
+            + b(&self.ghosts)
+            + b(&self.vol)
+            + b(&self.p_rho2)
+            + b(&self.drho)
+            + b(&self.acc)
+            + b(&self.visc_dv)
+            + b(&self.pos0)
+            + b(&self.vel0)
+            + b(&self.rho0)
+            + b(&self.slot_of)
+            + b(&l.word_start)
+            + b(&l.words)
+            + b(&l.pos_build)
+            + self.grid.heap_bytes()
+    }
+
     /// Where slot `slot` was when the neighbour lists were last built, if they are built.
     pub fn build_position(&self, slot: usize) -> Option<DVec2> {
         self.lists.pos_build.get(slot).copied()

@@ -136,9 +136,11 @@ fn child(per_side: u32, threads: usize, args: &Args) -> Result<()> {
         let info = sim.info();
         let lists = &sim.world.resource::<SolverArrays>().lists;
         let per_eval = 1e9 / (2.0 * info.total() as f64);
+        let solver = sim.world.resource::<SolverArrays>().heap_bytes();
         eprintln!(
-            "peak RSS after building the world {:.0} B/particle",
-            rss_built as f64 / info.total() as f64
+            "peak RSS after building the world {:.0} B/particle; solver arrays, lists and grid {:.0} B/particle",
+            rss_built as f64 / info.total() as f64,
+            solver as f64 / info.total() as f64
         );
         eprintln!(
             "rebuilds {} reuses {}; ns per particle-evaluation: cpu {:.1}, best step {:.1}, median step {:.1}",

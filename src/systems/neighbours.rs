@@ -7,10 +7,12 @@
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::components::*;
 use crate::resources::SimParams;
-use crate::solver_arrays::SolverArrays;
+use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 use crate::systems::health::{Failure, Health};
 
 /// What the gather keeps between steps to avoid allocation and re-sorting.
@@ -18,6 +20,8 @@ use crate::systems::health::{Failure, Health};
 pub struct GatherScratch {
     /// Slot of the particle at each query (storage) position.
     rank: Vec<u32>,
+    /// The inverse: query position of the particle in each slot.
+    src: Vec<u32>,
     /// (storage position of a ghost, its wall entity), rebuilt each step.
     ghost_src: Vec<(u32, Entity)>,
 }
@@ -51,32 +55,10 @@ pub fn rebuild_neighbours(
     let scratch = &mut *scratch;
     let a = &mut *arrays;
     scratch.ghost_src.clear();
-    let mut same = scratch.rank.len() == a.len();
-    if same {
-        for (k, (e, kind, x, v, rho, p, m, fs, g)) in q.iter().enumerate() {
-            let Some(&s) = scratch.rank.get(k) else {
-                same = false;
-                break;
-            };
-            let s = s as usize;
-            if a.entity[s] != e {
-                same = false;
-                break;
-            }
-            a.kind[s] = *kind;
-            a.fluid_mask[s] = if *kind == Kind::Fluid { 1.0 } else { 0.0 };
-            a.pos[s] = x.0;
-            a.vel[s] = v.0;
-            a.rho[s] = rho.0;
-            a.p[s] = p.0;
-            a.mass[s] = m.0;
-            a.free_surface[s] = fs.0;
-            if let Some(g) = g {
-                scratch.ghost_src.push((k as u32, g.0));
-            }
-        }
-        same &= q.iter().len() == scratch.rank.len();
-    }
+    let same = scratch.rank.len() == a.len()
+        && scratch.src.len() == a.len()
+        && q.iter().len() == a.len()
+        && gather_in_place(a, scratch, &q);
     if !same {
         gather_in_storage_order(a, scratch, &q);
     }
@@ -95,6 +77,10 @@ pub fn rebuild_neighbours(
             for r in &mut scratch.rank {
                 *r = new_slot[*r as usize];
             }
+            scratch.src.resize(n, 0);
+            for (k, &r) in scratch.rank.iter().enumerate() {
+                scratch.src[r as usize] = k as u32;
+            }
         }
         Ok(false) => {}
     }
@@ -109,6 +95,88 @@ pub fn rebuild_neighbours(
             a.ghosts.push((scratch.rank[k as usize], w));
         }
     }
+}
+
+/// The particle components of one table, as slices.
+type TableSlices<'a> = (
+    &'a [Entity],
+    &'a [Kind],
+    &'a [Position],
+    &'a [Velocity],
+    &'a [Density],
+    &'a [Pressure],
+    &'a [Mass],
+    &'a [FreeSurface],
+    Option<&'a [GhostOf]>,
+);
+
+/// The fast path: copies every component into the slot it had last step, in parallel over the
+/// slots (each reads its particle's row through bevy's contiguous table slices). Returns false,
+/// leaving the arrays to the slow path, when the storage no longer matches the slots (a spawn,
+/// despawn or archetype move) or the query is not table-stored.
+fn gather_in_place(a: &mut SolverArrays, scratch: &mut GatherScratch, q: &GatherQuery) -> bool {
+    let Ok(iter) = q.contiguous_iter() else {
+        return false;
+    };
+    // Query position where each table starts; a handful of tables (fluid and walls, ghosts).
+    let tables: Vec<TableSlices> = iter.collect();
+    let mut start = Vec::with_capacity(tables.len() + 1);
+    start.push(0usize);
+    for t in &tables {
+        start.push(start[start.len() - 1] + t.0.len());
+    }
+    let mismatch = AtomicBool::new(false);
+    let SolverArrays {
+        entity,
+        kind,
+        fluid_mask,
+        pos,
+        vel,
+        rho,
+        p,
+        mass,
+        free_surface,
+        ..
+    } = a;
+    let (entity, src) = (&entity[..], &scratch.src[..]);
+    let outputs = kind
+        .par_iter_mut()
+        .zip(fluid_mask.par_iter_mut())
+        .zip(pos.par_iter_mut())
+        .zip(vel.par_iter_mut())
+        .zip(rho.par_iter_mut())
+        .zip(p.par_iter_mut())
+        .zip(mass.par_iter_mut())
+        .zip(free_surface.par_iter_mut());
+    outputs.enumerate().with_min_len(PAR_MIN_LEN).for_each(
+        |(s, (((((((kind, mask), x), v), r), p), m), fs))| {
+            let k = src[s] as usize;
+            let t = start.partition_point(|&b| b <= k) - 1;
+            let (row, tab) = (k - start[t], &tables[t]);
+            if tab.0[row] != entity[s] {
+                mismatch.store(true, Ordering::Relaxed);
+                return;
+            }
+            *kind = tab.1[row];
+            *mask = if *kind == Kind::Fluid { 1.0 } else { 0.0 };
+            *x = tab.2[row].0;
+            *v = tab.3[row].0;
+            *r = tab.4[row].0;
+            *p = tab.5[row].0;
+            *m = tab.6[row].0;
+            *fs = tab.7[row].0;
+        },
+    );
+    for (t, tab) in tables.iter().enumerate() {
+        if let Some(ghost_of) = tab.8 {
+            let k0 = start[t] as u32;
+            let walls = ghost_of.iter().enumerate();
+            scratch
+                .ghost_src
+                .extend(walls.map(|(row, g)| (k0 + row as u32, g.0)));
+        }
+    }
+    !mismatch.into_inner()
 }
 
 /// The slow path, after spawns or despawns: every array is refilled in query order (slot = query
@@ -145,6 +213,7 @@ fn gather_in_storage_order(a: &mut SolverArrays, scratch: &mut GatherScratch, q:
     a.slot_of.clear();
     scratch.rank.clear();
     scratch.rank.extend(0..a.len() as u32);
+    scratch.src.clone_from(&scratch.rank);
 }
 
 /// Fills the solver arrays from the components in a given slot order (a checkpoint's), with the
@@ -217,7 +286,13 @@ pub fn restore_layout(
         .iter(world)
         .map(|(e, _)| arrays.slot_of[e.index_u32() as usize])
         .collect();
-    world.resource_mut::<GatherScratch>().rank = rank;
+    let mut src = vec![0; rank.len()];
+    for (k, &r) in rank.iter().enumerate() {
+        src[r as usize] = k as u32;
+    }
+    let mut scratch = world.resource_mut::<GatherScratch>();
+    scratch.rank = rank;
+    scratch.src = src;
     *world.resource_mut::<SolverArrays>() = arrays;
     Ok(())
 }

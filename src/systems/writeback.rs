@@ -1,34 +1,68 @@
 //! Writeback: scatter the solver arrays back into the components.
 
 use bevy_ecs::prelude::*;
+use rayon::prelude::*;
 
 use crate::components::*;
-use crate::solver_arrays::SolverArrays;
+use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 
-/// Copies the integrated state of every particle back to its components.
-pub fn writeback(
-    arrays: Res<SolverArrays>,
-    mut q: Query<(
+/// The components the writeback sets.
+pub type WritebackQuery<'w, 's> = Query<
+    'w,
+    's,
+    (
         Entity,
-        &mut Position,
-        &mut Velocity,
-        &mut Density,
-        &mut Pressure,
-        &mut FreeSurface,
-    )>,
-) {
-    for (e, mut x, mut v, mut rho, mut p, mut fs) in &mut q {
-        let Some(&slot) = arrays.slot_of.get(e.index_u32() as usize) else {
-            continue;
-        };
-        let i = slot as usize;
-        if slot == u32::MAX || arrays.entity[i] != e {
-            continue; // spawned after the gather: nothing computed for it yet
+        &'static mut Position,
+        &'static mut Velocity,
+        &'static mut Density,
+        &'static mut Pressure,
+        &'static mut FreeSurface,
+    ),
+>;
+
+/// Copies the integrated state of every particle back to its components, table by table and in
+/// parallel over each table's rows (bevy's contiguous access: the rows of a table are slices).
+pub fn writeback(arrays: Res<SolverArrays>, mut q: WritebackQuery) {
+    let a = &*arrays;
+    // Every particle component is table-stored, so the query is dense; if a plugin ever changes
+    // that, the per-entity loop below still writes everything back.
+    let Ok(tables) = q.contiguous_iter_mut() else {
+        for (e, mut x, mut v, mut rho, mut p, mut fs) in &mut q {
+            if let Some(i) = slot(a, e) {
+                (x.0, v.0, rho.0, p.0, fs.0) = state(a, i);
+            }
         }
-        x.0 = arrays.pos[i];
-        v.0 = arrays.vel[i];
-        rho.0 = arrays.rho[i];
-        p.0 = arrays.p[i];
-        fs.0 = arrays.free_surface[i];
+        return;
+    };
+    for (entities, mut x, mut v, mut rho, mut p, mut fs) in tables {
+        // Taking the slices marks the table's rows changed, as writing each row would.
+        let rows = x
+            .par_iter_mut()
+            .zip(v.par_iter_mut())
+            .zip(rho.par_iter_mut())
+            .zip(p.par_iter_mut())
+            .zip(fs.par_iter_mut());
+        entities
+            .par_iter()
+            .zip(rows)
+            .with_min_len(PAR_MIN_LEN)
+            .for_each(|(&e, ((((x, v), rho), p), fs))| {
+                if let Some(i) = slot(a, e) {
+                    (x.0, v.0, rho.0, p.0, fs.0) = state(a, i);
+                }
+            });
     }
+}
+
+/// The slot of entity `e`, unless it was spawned after the gather (nothing computed for it yet).
+#[inline(always)]
+fn slot(a: &SolverArrays, e: Entity) -> Option<usize> {
+    let s = *a.slot_of.get(e.index_u32() as usize)? as usize;
+    (s != u32::MAX as usize && a.entity[s] == e).then_some(s)
+}
+
+/// Position, velocity, density, pressure and free-surface flag of slot `i`.
+#[inline(always)]
+fn state(a: &SolverArrays, i: usize) -> (glam::DVec2, glam::DVec2, f64, f64, bool) {
+    (a.pos[i], a.vel[i], a.rho[i], a.p[i], a.free_surface[i])
 }
