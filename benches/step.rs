@@ -1,4 +1,4 @@
-//! Step throughput of the 2D dam break (cubic spline, h = 1.4 l0, laminar viscosity), the ECS
+//! Step throughput of the 2D dam break (cubic spline, h = 1.4 l0, artificial viscosity, δ-SPH), the ECS
 //! overhead (full step against the bare stage functions on the same arrays) and the per-step fixed
 //! cost of the paper's small case. Throughput is in particle-evaluations (all particles × 2 per
 //! symplectic step).
@@ -58,30 +58,62 @@ fn throughput(c: &mut Criterion) {
         g.measurement_time(Duration::from_secs(if per_side >= 400 { 20 } else { 6 }));
         g.bench_function(BenchmarkId::new("ecs", label), |b| {
             b.iter_custom(|n| {
-                timed(&pool, n, || {
+                let start = || warmed(per_side, false);
+                timed_from_start(&pool, n, BIG_RESET_EVERY, start, |sim| {
                     sim.step().expect("healthy step");
                 })
             })
         });
         // The same arrays, stepped by the bare stage functions: no gather, writeback, schedule.
         let params = sim.params().clone();
-        let mut arrays = std::mem::take(&mut *sim.world.resource_mut::<SolverArrays>());
+        let arrays = std::mem::take(&mut *sim.world.resource_mut::<SolverArrays>());
         g.bench_function(BenchmarkId::new("bare", label), |b| {
-            b.iter_custom(|n| timed(&pool, n, || bare_step(&mut arrays, &params)))
+            b.iter_custom(|n| {
+                let start = || arrays.clone();
+                timed_from_start(&pool, n, BIG_RESET_EVERY, start, |a| bare_step(a, &params))
+            })
         });
     }
     // Storage no longer in spatial order, as after mixing: the gather and scatter go random.
-    let mut sim = warmed(200, true);
+    let sim = warmed(200, true);
     g.throughput(Throughput::Elements(2 * sim.info().total() as u64));
     g.measurement_time(Duration::from_secs(6));
     g.bench_function(BenchmarkId::new("ecs-shuffled", "40k"), |b| {
         b.iter_custom(|n| {
-            timed(&pool, n, || {
+            let start = || warmed(200, true);
+            timed_from_start(&pool, n, BIG_RESET_EVERY, start, |sim| {
                 sim.step().expect("healthy step");
             })
         })
     });
     g.finish();
+}
+
+/// Steps of the paper's case timed from one start: criterion asks for tens of thousands of
+/// steps, far past the run's end (tn = 2), and the bare stage functions have no health checks.
+const PAPER_RESET_EVERY: u64 = 2000;
+
+/// The same for the throughput cases (10k fluid: 400 steps ≈ 0.01 s of flow): unreset, the bare
+/// 10k case ran into the far wall and a splash left the grid.
+const BIG_RESET_EVERY: u64 = 400;
+
+/// Times `n` steps in runs of at most `every`, each from a fresh `start()` (untimed).
+fn timed_from_start<S: Send>(
+    pool: &rayon::ThreadPool,
+    n: u64,
+    every: u64,
+    mut start: impl FnMut() -> S,
+    mut step: impl FnMut(&mut S) + Send,
+) -> Duration {
+    let mut total = Duration::ZERO;
+    let mut left = n;
+    while left > 0 {
+        let k = left.min(every);
+        let mut state = start();
+        total += timed(pool, k, || step(&mut state));
+        left -= k;
+    }
+    total
 }
 
 /// The paper's 1545-particle case: the per-step cost where fixed overheads dominate.
@@ -90,19 +122,28 @@ fn small(c: &mut Criterion) {
     let pool = pool(threads);
     let mut g = c.benchmark_group("paper");
     g.sample_size(20).measurement_time(Duration::from_secs(5));
-    let mut sim = Simulation::new(&paper_scene());
+    let sim = Simulation::new(&paper_scene());
     g.throughput(Throughput::Elements(2 * sim.info().total() as u64));
     g.bench_function("ecs-step", |b| {
         b.iter_custom(|n| {
-            timed(&pool, n, || {
+            let start = || Simulation::new(&paper_scene());
+            timed_from_start(&pool, n, PAPER_RESET_EVERY, start, |sim| {
                 sim.step().expect("healthy step");
             })
         })
     });
-    let params = sim.params().clone();
-    let mut arrays = std::mem::take(&mut *sim.world.resource_mut::<SolverArrays>());
+    // The bare step starts from the gathered arrays of the first step.
+    let mut first = Simulation::new(&paper_scene());
+    first.step().expect("healthy step");
+    let params = first.params().clone();
+    let arrays = std::mem::take(&mut *first.world.resource_mut::<SolverArrays>());
     g.bench_function("bare-step", |b| {
-        b.iter_custom(|n| timed(&pool, n, || bare_step(&mut arrays, &params)))
+        b.iter_custom(|n| {
+            let start = || arrays.clone();
+            timed_from_start(&pool, n, PAPER_RESET_EVERY, start, |a| {
+                bare_step(a, &params)
+            })
+        })
     });
     g.finish();
 }

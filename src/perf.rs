@@ -156,7 +156,7 @@ pub fn bare_step(arrays: &mut SolverArrays, params: &SimParams) {
 pub fn stage_times(sim: &mut Simulation, reps: usize) -> Vec<(&'static str, f64)> {
     use std::time::Instant;
     let params = sim.params().clone();
-    let mut best = vec![f64::INFINITY; 9];
+    let mut best = vec![f64::INFINITY; 10];
     let names = [
         "step (ECS, whole)",
         "refresh_neighbours",
@@ -167,6 +167,7 @@ pub fn stage_times(sim: &mut Simulation, reps: usize) -> Vec<(&'static str, f64)
         "symplectic",
         "gather+writeback+schedule (rest)",
         "reference: separate density + momentum loops",
+        "check_health (part of rest)",
     ];
     for _ in 0..reps {
         let t = Instant::now();
@@ -191,6 +192,14 @@ pub fn stage_times(sim: &mut Simulation, reps: usize) -> Vec<(&'static str, f64)
         });
         time(&mut best[5], a, |a| interactions_of(a, &params));
         time(&mut best[8], a, |a| separate_loops(a, &params));
+        let health = sim
+            .world
+            .get_resource::<crate::systems::health::HealthConfig>()
+            .cloned()
+            .unwrap_or_default();
+        time(&mut best[9], a, |a| {
+            assert!(crate::systems::health::failing_particles(a, &health, &params).is_empty())
+        });
         // Stepping the copy would desynchronise it from the components: time the predictor,
         // then restore what it wrote.
         let (pos, vel, rho) = (a.pos.clone(), a.vel.clone(), a.rho.clone());

@@ -1,5 +1,5 @@
-//! The scaling table: throughput of the benchmark dam break (cubic spline, h = 1.4 l0, laminar
-//! viscosity) from 10k to 1M fluid particles on 1 and 2 threads, with peak memory.
+//! The scaling table: throughput of the benchmark dam break (cubic spline, h = 1.4 l0, artificial
+//! viscosity, Fourtakas δ-SPH) from 10k to 1M fluid particles on 1 and 2 threads, with peak memory.
 //!
 //! `cargo run --release --bin sph-scaling -- --out bench-out/` prints the table and writes
 //! `scaling.csv` and `scaling.png` (ns per particle-evaluation against particles) there.

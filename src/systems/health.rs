@@ -358,6 +358,21 @@ fn particle_check(a: &SolverArrays, l: &Limits, i: usize) -> Option<String> {
     None
 }
 
+/// The slots that fail a check, with the check, in slot order (the same verdict on any thread
+/// count): the per-particle part of [`check_health`], on the arrays alone.
+pub fn failing_particles(
+    a: &SolverArrays,
+    config: &HealthConfig,
+    params: &SimParams,
+) -> Vec<(usize, String)> {
+    let limits = Limits::new(config, params);
+    (0..a.len())
+        .into_par_iter()
+        .with_min_len(PAR_MIN_LEN)
+        .filter_map(|i| particle_check(a, &limits, i).map(|c| (i, c)))
+        .collect()
+}
+
 /// Checks every particle after the step: finite values, density band, domain, speed, spacing.
 ///
 /// On a failure with `Stop` (or past the `Drop` limit) the components keep the last good state:
@@ -374,14 +389,8 @@ pub fn check_health(
 ) {
     let default = HealthConfig::default();
     let config = config.as_deref().unwrap_or(&default);
-    let limits = Limits::new(config, &params);
     let a = &*arrays;
-    // Parallel over particles, collected in slot order: the same verdict on any thread count.
-    let failed: Vec<(usize, String)> = (0..a.len())
-        .into_par_iter()
-        .with_min_len(PAR_MIN_LEN)
-        .filter_map(|i| particle_check(a, &limits, i).map(|c| (i, c)))
-        .collect();
+    let failed = failing_particles(a, config, &params);
     health.dropped_last_step.clear();
     if failed.is_empty() {
         health.last_good = *clock;
