@@ -41,46 +41,50 @@ pub fn symplectic_stage(a: &mut SolverArrays, dt: f64, rho0: f64, stage: Stage) 
             rho_start.extend_from_slice(rho);
             let h = 0.5 * dt;
             let (pos0, vel0, rho_start) = (&pos0[..], &vel0[..], &rho_start[..]);
-            pos.par_iter_mut()
-                .zip(vel.par_iter_mut())
-                .zip(rho.par_iter_mut())
-                .enumerate()
-                .with_min_len(PAR_MIN_LEN)
-                .for_each(|(i, ((x, u), r))| match kind[i] {
-                    Kind::Fluid => {
-                        *u = vel0[i] + acc[i] * h;
-                        *x = pos0[i] + vel0[i] * h;
-                        *r = rho_start[i] + drho[i] * h;
-                    }
-                    Kind::Wall => *r = (rho_start[i] + drho[i] * h).max(rho0),
-                    Kind::Ghost => {}
-                });
+            for_each_state(pos, vel, rho, |i, x, u, r| match kind[i] {
+                Kind::Fluid => {
+                    *u = vel0[i] + acc[i] * h;
+                    *x = pos0[i] + vel0[i] * h;
+                    *r = rho_start[i] + drho[i] * h;
+                }
+                Kind::Wall => *r = (rho_start[i] + drho[i] * h).max(rho0),
+                Kind::Ghost => {}
+            });
         }
         Stage::Corrector => {
-            let (vel0, rho_start) = (&vel0[..], &rho_start[..]);
-            let pos0 = &pos0[..];
-            pos.par_iter_mut()
-                .zip(vel.par_iter_mut())
-                .zip(rho.par_iter_mut())
-                .enumerate()
-                .with_min_len(PAR_MIN_LEN)
-                .for_each(|(i, ((x, u), r))| match kind[i] {
-                    Kind::Fluid => {
-                        let v = vel0[i] + acc[i] * dt;
-                        *x = pos0[i] + (vel0[i] + v) * (0.5 * dt);
-                        *u = v;
-                        let eps = -drho[i] / *r * dt;
-                        *r = rho_start[i] * (2.0 - eps) / (2.0 + eps);
-                    }
-                    Kind::Wall => {
-                        let eps = -drho[i] / *r * dt;
-                        *r = (rho_start[i] * (2.0 - eps) / (2.0 + eps)).max(rho0);
-                    }
-                    Kind::Ghost => {}
-                });
+            let (pos0, vel0, rho_start) = (&pos0[..], &vel0[..], &rho_start[..]);
+            for_each_state(pos, vel, rho, |i, x, u, r| match kind[i] {
+                Kind::Fluid => {
+                    let v = vel0[i] + acc[i] * dt;
+                    *x = pos0[i] + (vel0[i] + v) * (0.5 * dt);
+                    *u = v;
+                    let eps = -drho[i] / *r * dt;
+                    *r = rho_start[i] * (2.0 - eps) / (2.0 + eps);
+                }
+                Kind::Wall => {
+                    let eps = -drho[i] / *r * dt;
+                    *r = (rho_start[i] * (2.0 - eps) / (2.0 + eps)).max(rho0);
+                }
+                Kind::Ghost => {}
+            });
         }
         Stage::Full => debug_assert!(false, "the symplectic scheme has no single-stage step"),
     }
+}
+
+/// Calls `f(i, x, u, ρ)` on every slot's position, velocity and density, in parallel.
+fn for_each_state(
+    pos: &mut [glam::DVec2],
+    vel: &mut [glam::DVec2],
+    rho: &mut [f64],
+    f: impl Fn(usize, &mut glam::DVec2, &mut glam::DVec2, &mut f64) + Sync + Send,
+) {
+    pos.par_iter_mut()
+        .zip(vel.par_iter_mut())
+        .zip(rho.par_iter_mut())
+        .enumerate()
+        .with_min_len(PAR_MIN_LEN)
+        .for_each(|(i, ((x, u), r))| f(i, x, u, r));
 }
 
 /// System: the symplectic integrator for the current [`Stage`].
