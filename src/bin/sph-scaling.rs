@@ -75,6 +75,11 @@ impl Row {
     fn ns_per_eval(&self) -> f64 {
         1e9 / self.evals_per_s()
     }
+    /// Wall ns per fluid particle and evaluation: ghosts cost almost nothing and their share falls
+    /// from 36 % at 10k to 5 % at 1M, which raises the all-particle figure at large sizes.
+    fn ns_per_fluid_eval(&self) -> f64 {
+        self.ns_per_eval() * self.particles as f64 / self.fluid as f64
+    }
     fn bytes_per_particle(&self) -> f64 {
         self.peak_rss as f64 / self.particles as f64
     }
@@ -248,13 +253,14 @@ fn main() -> Result<()> {
     let exe = std::env::current_exe()?;
     let mut rows = Vec::new();
     println!(
-        "{:>9} {:>9} {:>7} {:>6} {:>14} {:>12} {:>10} {:>8} {:>8}   (range of {} runs)",
+        "{:>9} {:>9} {:>7} {:>6} {:>14} {:>12} {:>11} {:>10} {:>8} {:>8}   (range of {} runs)",
         "fluid",
         "particles",
         "threads",
         "steps",
         "p-evals/s",
         "ns/p-eval",
+        "ns/fluid-ev",
         "peak MiB",
         "B/part",
         "speedup",
@@ -284,13 +290,14 @@ fn main() -> Result<()> {
                 format!("{:.2}", row.evals_per_s() / b)
             });
             println!(
-                "{:>9} {:>9} {:>7} {:>6} {:>14.4e} {:>12.1} {:>10.1} {:>8.0} {:>8}   ({:.2e}..{:.2e})",
+                "{:>9} {:>9} {:>7} {:>6} {:>14.4e} {:>12.1} {:>11.1} {:>10.1} {:>8.0} {:>8}   ({:.2e}..{:.2e})",
                 row.fluid,
                 row.particles,
                 row.threads,
                 row.steps,
                 row.evals_per_s(),
                 row.ns_per_eval(),
+                row.ns_per_fluid_eval(),
                 row.peak_rss as f64 / (1 << 20) as f64,
                 row.bytes_per_particle(),
                 speedup,
@@ -303,11 +310,11 @@ fn main() -> Result<()> {
     }
 
     let mut csv = String::from(
-        "fluid,particles,threads,steps,seconds,particle_evals_per_s,ns_per_particle_eval,peak_rss_bytes,bytes_per_particle,min_evals_per_s,max_evals_per_s\n",
+        "fluid,particles,threads,steps,seconds,particle_evals_per_s,ns_per_particle_eval,peak_rss_bytes,bytes_per_particle,min_evals_per_s,max_evals_per_s,ns_per_fluid_eval\n",
     );
     for (r, (lo, hi)) in rows.iter().zip(&ranges) {
         csv.push_str(&format!(
-            "{},{},{},{},{:.6},{:.6e},{:.3},{},{:.1},{lo:.6e},{hi:.6e}\n",
+            "{},{},{},{},{:.6},{:.6e},{:.3},{},{:.1},{lo:.6e},{hi:.6e},{:.3}\n",
             r.fluid,
             r.particles,
             r.threads,
@@ -316,7 +323,8 @@ fn main() -> Result<()> {
             r.evals_per_s(),
             r.ns_per_eval(),
             r.peak_rss,
-            r.bytes_per_particle()
+            r.bytes_per_particle(),
+            r.ns_per_fluid_eval()
         ));
     }
     let csv_path = args.out.join("scaling.csv");
