@@ -29,18 +29,23 @@ pub fn fluid_rates<K: Kernel, D: DiffusionTerm, V: ViscousTerm, const NO_SLIP: b
     gravity: DVec2,
     i: usize,
 ) -> (f64, DVec2) {
-    let (ua, rho_a, y_a, pa) = (a.vel[i], a.rho[i], a.pos[i].y, a.p_rho2[i]);
+    // Slices of one length, so the compiler checks each neighbour index once, not per array.
+    let n = a.pos.len();
+    let (pos, vel, mass, rho) = (&a.pos[..n], &a.vel[..n], &a.mass[..n], &a.rho[..n]);
+    let (fluid, vol, p_rho2) = (&a.fluid_mask[..n], &a.vol[..n], &a.p_rho2[..n]);
+    let visc_dv = if NO_SLIP { &a.visc_dv[..n] } else { &[][..] };
+    let (ua, rho_a, y_a, pa) = (vel[i], rho[i], pos[i].y, p_rho2[i]);
     let mut drho = 0.0;
     let mut acc = DVec2::ZERO;
     a.for_each_neighbour(i, kernel.support(), |b, rab, r| {
         let grad = kernel.grad(rab, r);
-        let (m_b, rho_b, ub) = (a.mass[b], a.rho[b], a.vel[b]);
-        let fluid_b = a.fluid_mask[b];
+        let (m_b, rho_b, ub) = (mass[b], rho[b], vel[b]);
+        let fluid_b = fluid[b];
         drho += m_b * (ua - ub).dot(grad);
-        drho += fluid_b * diff.pair(rho_a, rho_b, y_a, a.pos[b].y, a.vol[b], rab, r, grad);
-        acc -= grad * (m_b * (pa + a.p_rho2[b]));
+        drho += fluid_b * diff.pair(rho_a, rho_b, y_a, pos[b].y, vol[b], rab, r, grad);
+        acc -= grad * (m_b * (pa + p_rho2[b]));
         let (uab, shear) = if NO_SLIP {
-            (ua - ub - a.visc_dv[b], 1.0)
+            (ua - ub - visc_dv[b], 1.0)
         } else {
             // Slip walls: fluid neighbours only.
             (ua - ub, fluid_b)
