@@ -725,7 +725,8 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
                 "`time_step` {:e} s exceeds the stability bound cfl·h/C = {} × {} m / {:.3} m/s = {:.4e} s (eq. 22): use a smaller time step or a larger `cfl`",
                 s.time_step,
                 s.cfl,
-                s.h(),
+                // h = h_ratio · l0 carries rounding noise (0.0032500000000000003): picometres do.
+                (s.h() * 1e12).round() / 1e12,
                 s.sound_speed_mps(),
                 bound
             ),
