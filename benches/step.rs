@@ -126,7 +126,12 @@ fn small(c: &mut Criterion) {
     g.throughput(Throughput::Elements(2 * sim.info().total() as u64));
     g.bench_function("ecs-step", |b| {
         b.iter_custom(|n| {
-            let start = || Simulation::new(&paper_scene());
+            // After one step, like the bare case: the first step sorts and builds the lists.
+            let start = || {
+                let mut sim = Simulation::new(&paper_scene());
+                sim.step().expect("healthy step");
+                sim
+            };
             timed_from_start(&pool, n, PAPER_RESET_EVERY, start, |sim| {
                 sim.step().expect("healthy step");
             })

@@ -198,7 +198,9 @@ pub fn stage_times(sim: &mut Simulation, reps: usize) -> Vec<(&'static str, f64)
             .cloned()
             .unwrap_or_default();
         time(&mut best[9], a, |a| {
-            assert!(crate::systems::health::failing_particles(a, &health, &params).is_empty())
+            std::hint::black_box(crate::systems::health::failing_particles(
+                a, &health, &params,
+            ));
         });
         // Stepping the copy would desynchronise it from the components: time the predictor,
         // then restore what it wrote.

@@ -49,13 +49,13 @@ pub enum StepSystems {
 /// The sets of [`SphStage`], in order. User solver-level systems go between them.
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum StageSystems {
-    /// Pressure from the EOS and dρ/dt from continuity.
+    /// Pressure from the EOS (the built-in `equation_of_state`; dρ/dt is summed in `Momentum`).
     Density,
     /// Ghosts copy density and pressure from their wall particle.
     Ghosts,
     /// Free-surface particles get ambient pressure.
     FreeSurface,
-    /// Accelerations.
+    /// dρ/dt and accelerations, in one pass over the pairs (`interactions`).
     Momentum,
     /// Advance the state.
     Integrate,
@@ -692,7 +692,16 @@ fn add_pairs<K: Kernel, D: DiffusionTerm, V: ViscousTerm>(
     plan: &mut Plan,
     diffusion: bool,
 ) {
-    let when = |diffusion, viscous| RunWhen::Pairs { diffusion, viscous };
+    // Without a diffusion term in the scene only the viscosity selects (whatever `Features`
+    // says of diffusion), so exactly one variant runs in every case.
+    let when = |d, viscous| match (diffusion, viscous) {
+        (true, _) => RunWhen::Pairs {
+            diffusion: d,
+            viscous,
+        },
+        (false, true) => RunWhen::Viscous,
+        (false, false) => RunWhen::Inviscid,
+    };
     let set = StageSystems::Momentum;
     if diffusion {
         stage.add_systems(

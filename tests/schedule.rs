@@ -171,3 +171,18 @@ fn two_unordered_systems_on_the_same_data_fail_loudly() {
     let err = system_order(&mut w.world, SphStage).unwrap_err();
     assert!(err.contains("touch_a") && err.contains("touch_b"), "{err}");
 }
+
+/// Exactly one pair pass runs whatever `Features` says: a scene without a diffusion term whose
+/// features claim one (a plugin's or a caller's mistake) still gets its accelerations.
+#[test]
+fn a_pair_pass_runs_even_when_features_disagree_with_the_scene() {
+    let mut w = TinyWorld::from_scene(&TinyWorld::scene(&[]));
+    w.world.resource_mut::<Features>().diffusion = true;
+    let mut sim = w.into_simulation();
+    sim.step().expect("healthy step");
+    let a = sim.world.resource::<SolverArrays>();
+    assert!(
+        a.acc.iter().any(|u| *u != glam::DVec2::ZERO),
+        "no pair pass ran"
+    );
+}

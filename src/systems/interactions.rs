@@ -5,8 +5,10 @@
 //! The sums are those of the density system followed by the momentum system, term by term and
 //! in the same order, so the results agree bit for bit (tests/systems.rs checks it). Nothing
 //! between the two stages may change what dρ/dt reads: the built-in Ghosts and FreeSurface
-//! systems only touch ghost and wall density and pressure, and the pressure of free-surface
-//! particles, which the continuity sum does not read (diffusion is between fluid particles).
+//! systems (`mirror_ghosts`, `wall_pressure`, `no_slip_walls`, `refresh_image_walls`,
+//! `detect_free_surface`) only touch ghost and wall density and pressure, the walls' no-slip
+//! velocity and the pressure of free-surface particles, which the continuity sum does not read
+//! (diffusion is between fluid particles).
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
