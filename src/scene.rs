@@ -252,7 +252,7 @@ pub struct Scene {
     /// Point gauges sampled into `gauges.csv` at the output rate.
     #[serde(default)]
     pub gauges: Vec<crate::gauges::Gauge>,
-    /// Periodic directions [none].
+    /// Periodic directions \[none\].
     #[serde(default)]
     pub periodic: Periodic,
     /// A wall along the top of the tank too (layered walls only), for channels [false].
@@ -264,11 +264,11 @@ pub struct Scene {
     /// A uniform body force per unit mass besides gravity, m/s² [(0, 0)].
     #[serde(default)]
     pub body_force: (f64, f64),
-    /// Added to the EOS pressure, Pa [0]: for closed, periodic flows, whose pressure would
+    /// Added to the EOS pressure, Pa \[0\]: for closed, periodic flows, whose pressure would
     /// otherwise go negative and clump particles (tensile instability). Needs free_surface: Off.
     #[serde(default)]
     pub background_pressure: f64,
-    /// The fluid's state at t = 0 [Still].
+    /// The fluid's state at t = 0 \[Still\].
     #[serde(default)]
     pub initial_flow: InitialFlow,
     /// Health checks and what to do when one fails.

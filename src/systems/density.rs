@@ -139,7 +139,7 @@ impl DiffusionTerm for Fourtakas {
 /// dρ_a/dt = Σ_b m_b (u_a − u_b)·∇_a W_ab (+ the diffusion term between fluid particles).
 /// Reads the volumes m/ρ from `arrays.vol` (see [`fill_volumes`]).
 #[inline(always)]
-pub fn continuity_rate<K: Kernel, D: DiffusionTerm>(
+pub(crate) fn continuity_rate<K: Kernel, D: DiffusionTerm>(
     arrays: &SolverArrays,
     kernel: &K,
     diff: &D,

@@ -87,7 +87,7 @@ pub struct HealthConfig {
     /// (0.097 l0 in the paper preset's splashes, 0.02 l0 near the wall in the modern preset at
     /// a/l0 = 40), so any default would stop them.
     pub min_distance: f64,
-    /// What to do on a failure [Stop].
+    /// What to do on a failure \[Stop\].
     pub action: HealthAction,
     /// Write a checkpoint this often [None]; `--checkpoint-every` overrides it.
     pub checkpoint_every: Option<CheckpointEvery>,

@@ -188,7 +188,7 @@ pub fn verlet_stage(
     }
 }
 
-/// System: the Verlet integrator, Euler every `euler_every` steps as the [`Integrator`] says.
+/// System: the Verlet integrator, Euler every `euler_every` steps as the [`Integrator`](crate::schedule::Integrator) says.
 pub fn verlet(
     mut arrays: ResMut<SolverArrays>,
     mut hist: ResMut<VerletHistory>,

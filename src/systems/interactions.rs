@@ -23,7 +23,7 @@ use crate::systems::momentum::ViscousTerm;
 
 /// (dρ/dt, du/dt) of one fluid particle.
 #[inline(always)]
-pub fn fluid_rates<K: Kernel, D: DiffusionTerm, V: ViscousTerm, const NO_SLIP: bool>(
+pub(crate) fn fluid_rates<K: Kernel, D: DiffusionTerm, V: ViscousTerm, const NO_SLIP: bool>(
     a: &SolverArrays,
     kernel: &K,
     diff: &D,

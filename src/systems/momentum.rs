@@ -167,7 +167,7 @@ impl ViscousTerm for Artificial {
 /// `NO_SLIP` adds the walls' no-slip velocity `visc_dv` to the viscous term (a slip scene does
 /// not load it).
 #[inline(always)]
-pub fn acceleration<K: Kernel, V: ViscousTerm, const NO_SLIP: bool>(
+pub(crate) fn acceleration<K: Kernel, V: ViscousTerm, const NO_SLIP: bool>(
     a: &SolverArrays,
     kernel: &K,
     visc: &V,
