@@ -207,31 +207,23 @@ pub fn equation_of_state(mut arrays: ResMut<SolverArrays>, params: Res<SimParams
 
 /// Sets p = EOS(ρ) on fluid and wall particles and dρ/dt on them; ghosts are left to the mirror.
 pub fn density_stage<K: Kernel, D: DiffusionTerm>(arrays: &mut SolverArrays, params: &SimParams) {
+    eos_stage(arrays, params);
     fill_volumes(arrays);
     let kernel = K::new(params.h);
     let diff = D::new(params);
-    let eos = Tait {
-        rho0: params.rho0,
-        b: params.tait_b,
-        gamma: params.gamma,
-    };
     let mut drho = std::mem::take(&mut arrays.drho);
-    let mut p = std::mem::take(&mut arrays.p);
     let a = &*arrays;
     drho.par_iter_mut()
-        .zip(p.par_iter_mut())
         .enumerate()
         .with_min_len(PAR_MIN_LEN)
-        .for_each(|(i, (d, p))| {
-            if a.kind[i] != Kind::Ghost {
-                *d = continuity_rate(a, &kernel, &diff, i);
-                *p = eos.pressure(a.rho[i]) + params.background_pressure;
+        .for_each(|(i, d)| {
+            *d = if a.kind[i] != Kind::Ghost {
+                continuity_rate(a, &kernel, &diff, i)
             } else {
-                *d = 0.0;
-            }
+                0.0
+            };
         });
     arrays.drho = drho;
-    arrays.p = p;
 }
 
 /// System: the whole density stage with kernel `K` and diffusion term `D`, EOS and dρ/dt, for

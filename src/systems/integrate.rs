@@ -33,12 +33,9 @@ pub fn symplectic_stage(a: &mut SolverArrays, dt: f64, rho0: f64, stage: Stage) 
     let (kind, acc, drho) = (&kind[..], &acc[..], &drho[..]);
     match stage {
         Stage::Predictor => {
-            for (start, now) in [(&mut *pos0, &*pos), (&mut *vel0, &*vel)] {
-                start.clear();
-                start.extend_from_slice(now);
-            }
-            rho_start.clear();
-            rho_start.extend_from_slice(rho);
+            pos0.clone_from(pos);
+            vel0.clone_from(vel);
+            rho_start.clone_from(rho);
             let h = 0.5 * dt;
             let (pos0, vel0, rho_start) = (&pos0[..], &vel0[..], &rho_start[..]);
             for_each_state(pos, vel, rho, |i, x, u, r| match kind[i] {

@@ -18,8 +18,8 @@ use crate::components::Kind;
 use crate::kernels::Kernel;
 use crate::resources::SimParams;
 use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
-use crate::systems::density::{DiffusionTerm, NoDiffusion, continuity_rate};
-use crate::systems::momentum::ViscousTerm;
+use crate::systems::density::{DiffusionTerm, NoDiffusion, continuity_rate, fill_volumes};
+use crate::systems::momentum::{ViscousTerm, fill_pressure_factors, no_slip_ready};
 
 /// (dρ/dt, du/dt) of one fluid particle.
 #[inline(always)]
@@ -62,36 +62,13 @@ pub fn interactions_stage<K: Kernel, D: DiffusionTerm, V: ViscousTerm>(
     arrays: &mut SolverArrays,
     params: &SimParams,
 ) {
-    fill_factors(arrays);
-    if params.no_slip > 0.0 {
-        // Zero unless the no-slip system filled it this stage.
-        arrays.visc_dv.resize(arrays.len(), DVec2::ZERO);
+    fill_volumes(arrays);
+    fill_pressure_factors(arrays);
+    if no_slip_ready(arrays, params) {
         rates::<K, D, V, true>(arrays, params);
     } else {
         rates::<K, D, V, false>(arrays, params);
     }
-}
-
-/// m/ρ and p/ρ² of every particle in one parallel pass (what `fill_volumes` and
-/// `fill_pressure_factors` compute for the separate loops, with the same arithmetic).
-fn fill_factors(arrays: &mut SolverArrays) {
-    let (mut vol, mut p_rho2) = (
-        std::mem::take(&mut arrays.vol),
-        std::mem::take(&mut arrays.p_rho2),
-    );
-    vol.resize(arrays.len(), 0.0);
-    p_rho2.resize(arrays.len(), 0.0);
-    let a = &*arrays;
-    vol.par_iter_mut()
-        .zip(p_rho2.par_iter_mut())
-        .enumerate()
-        .with_min_len(PAR_MIN_LEN)
-        .for_each(|(i, (v, f))| {
-            let rho = a.rho[i];
-            *v = a.mass[i] / rho;
-            *f = a.p[i] / (rho * rho);
-        });
-    (arrays.vol, arrays.p_rho2) = (vol, p_rho2);
 }
 
 /// The pass, for one choice of wall shear.

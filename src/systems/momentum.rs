@@ -205,13 +205,21 @@ pub fn fill_pressure_factors(arrays: &mut SolverArrays) {
 /// Sets the acceleration of every fluid particle (walls and ghosts do not move).
 pub fn momentum_stage<K: Kernel, V: ViscousTerm>(arrays: &mut SolverArrays, params: &SimParams) {
     fill_pressure_factors(arrays);
-    if params.no_slip > 0.0 {
-        // Zero unless the no-slip system filled it this stage.
-        arrays.visc_dv.resize(arrays.len(), DVec2::ZERO);
+    if no_slip_ready(arrays, params) {
         accelerations::<K, V, true>(arrays, params);
     } else {
         accelerations::<K, V, false>(arrays, params);
     }
+}
+
+/// Whether the walls are no-slip; if so, sizes `visc_dv` to the particles (zero where the
+/// no-slip system did not fill it this stage), so the pair loops may read it for every slot.
+pub fn no_slip_ready(arrays: &mut SolverArrays, params: &SimParams) -> bool {
+    let no_slip = params.no_slip > 0.0;
+    if no_slip {
+        arrays.visc_dv.resize(arrays.len(), DVec2::ZERO);
+    }
+    no_slip
 }
 
 /// The momentum loop over the fluid, for one choice of wall shear.

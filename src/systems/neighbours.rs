@@ -26,6 +26,18 @@ pub struct GatherScratch {
     ghost_src: Vec<(u32, Entity)>,
 }
 
+impl GatherScratch {
+    /// Sets the slot of each query position, and its inverse.
+    fn set_rank(&mut self, rank: Vec<u32>) {
+        self.src.clear();
+        self.src.resize(rank.len(), 0);
+        for (k, &r) in rank.iter().enumerate() {
+            self.src[r as usize] = k as u32;
+        }
+        self.rank = rank;
+    }
+}
+
 /// The particle data the gather reads.
 pub type GatherQuery<'w, 's> = Query<
     'w,
@@ -56,7 +68,6 @@ pub fn rebuild_neighbours(
     let a = &mut *arrays;
     scratch.ghost_src.clear();
     let same = scratch.rank.len() == a.len()
-        && scratch.src.len() == a.len()
         && q.iter().len() == a.len()
         && gather_in_place(a, scratch, &q);
     if !same {
@@ -74,13 +85,8 @@ pub fn rebuild_neighbours(
         }
         Ok(true) => {
             let new_slot = a.grid.slot_of_input();
-            for r in &mut scratch.rank {
-                *r = new_slot[*r as usize];
-            }
-            scratch.src.resize(n, 0);
-            for (k, &r) in scratch.rank.iter().enumerate() {
-                scratch.src[r as usize] = k as u32;
-            }
+            let rank = scratch.rank.iter().map(|&r| new_slot[r as usize]).collect();
+            scratch.set_rank(rank);
         }
         Ok(false) => {}
     }
@@ -211,9 +217,7 @@ fn gather_in_storage_order(a: &mut SolverArrays, scratch: &mut GatherScratch, q:
     }
     // Stale slots of despawned entities must not match a reused index.
     a.slot_of.clear();
-    scratch.rank.clear();
-    scratch.rank.extend(0..a.len() as u32);
-    scratch.src.clone_from(&scratch.rank);
+    scratch.set_rank((0..a.len() as u32).collect());
 }
 
 /// Fills the solver arrays from the components in a given slot order (a checkpoint's), with the
@@ -286,13 +290,7 @@ pub fn restore_layout(
         .iter(world)
         .map(|(e, _)| arrays.slot_of[e.index_u32() as usize])
         .collect();
-    let mut src = vec![0; rank.len()];
-    for (k, &r) in rank.iter().enumerate() {
-        src[r as usize] = k as u32;
-    }
-    let mut scratch = world.resource_mut::<GatherScratch>();
-    scratch.rank = rank;
-    scratch.src = src;
+    world.resource_mut::<GatherScratch>().set_rank(rank);
     *world.resource_mut::<SolverArrays>() = arrays;
     Ok(())
 }

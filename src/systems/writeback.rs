@@ -24,16 +24,9 @@ pub type WritebackQuery<'w, 's> = Query<
 /// parallel over each table's rows (bevy's contiguous access: the rows of a table are slices).
 pub fn writeback(arrays: Res<SolverArrays>, mut q: WritebackQuery) {
     let a = &*arrays;
-    // Every particle component is table-stored, so the query is dense; if a plugin ever changes
-    // that, the per-entity loop below still writes everything back.
-    let Ok(tables) = q.contiguous_iter_mut() else {
-        for (e, mut x, mut v, mut rho, mut p, mut fs) in &mut q {
-            if let Some(i) = slot(a, e) {
-                (x.0, v.0, rho.0, p.0, fs.0) = state(a, i);
-            }
-        }
-        return;
-    };
+    let tables = q
+        .contiguous_iter_mut()
+        .expect("the particle components are table-stored (components.rs), so the query is dense");
     for (entities, mut x, mut v, mut rho, mut p, mut fs) in tables {
         // Taking the slices marks the table's rows changed, as writing each row would.
         let rows = x
@@ -48,7 +41,8 @@ pub fn writeback(arrays: Res<SolverArrays>, mut q: WritebackQuery) {
             .with_min_len(PAR_MIN_LEN)
             .for_each(|(&e, ((((x, v), rho), p), fs))| {
                 if let Some(i) = slot(a, e) {
-                    (x.0, v.0, rho.0, p.0, fs.0) = state(a, i);
+                    (x.0, v.0, rho.0, p.0, fs.0) =
+                        (a.pos[i], a.vel[i], a.rho[i], a.p[i], a.free_surface[i]);
                 }
             });
     }
@@ -59,10 +53,4 @@ pub fn writeback(arrays: Res<SolverArrays>, mut q: WritebackQuery) {
 fn slot(a: &SolverArrays, e: Entity) -> Option<usize> {
     let s = *a.slot_of.get(e.index_u32() as usize)? as usize;
     (s != u32::MAX as usize && a.entity[s] == e).then_some(s)
-}
-
-/// Position, velocity, density, pressure and free-surface flag of slot `i`.
-#[inline(always)]
-fn state(a: &SolverArrays, i: usize) -> (glam::DVec2, glam::DVec2, f64, f64, bool) {
-    (a.pos[i], a.vel[i], a.rho[i], a.p[i], a.free_surface[i])
 }
