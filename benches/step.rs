@@ -10,9 +10,9 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::time::{Duration, Instant};
 
+use sph_ecs::app::simulation::Simulation;
+use sph_ecs::numerics::solver_arrays::SolverArrays;
 use sph_ecs::perf::{bare_step, dam_break_scene, paper_scene, shuffle_fluid_storage};
-use sph_ecs::simulation::Simulation;
-use sph_ecs::solver_arrays::SolverArrays;
 
 /// Steps run before timing, so the flow has started and the arrays are warm.
 const WARMUP_STEPS: usize = 10;

@@ -6,11 +6,11 @@
 //! Run: `cargo run --release --example custom_force`; test: `cargo test --release --example custom_force`.
 
 use bevy_ecs::prelude::*;
-use sph_ecs::plugin::{SphPlugin, add_stage_systems, feature, plan};
-use sph_ecs::resources::{SimClock, SimParams, Stage};
-use sph_ecs::schedule::{RunWhen, StageSystems};
-use sph_ecs::simulation::Simulation;
-use sph_ecs::solver_arrays::SolverArrays;
+use sph_ecs::app::schedule::{RunWhen, StageSystems};
+use sph_ecs::app::simulation::Simulation;
+use sph_ecs::ecs::resources::{SimClock, SimParams, Stage};
+use sph_ecs::numerics::solver_arrays::SolverArrays;
+use sph_ecs::plugins::api::{SphPlugin, add_stage_systems, feature, plan};
 
 /// Sideways shaking of the tank: amplitude (m/s²) and angular frequency (rad/s).
 #[derive(Resource, Clone, Copy, Debug)]
@@ -89,7 +89,7 @@ fn main() {
     for step in 0..scene.scene.step_count() {
         sim.step().expect("healthy");
         if step % 2000 == 0 {
-            let s = sph_ecs::diagnostics::sample(
+            let s = sph_ecs::output::diagnostics::sample(
                 &sim.snapshot(),
                 mass,
                 scene.scene.spacing,
@@ -107,7 +107,7 @@ fn main() {
 mod tests {
     use super::*;
     use glam::DVec2;
-    use sph_ecs::components::Kind;
+    use sph_ecs::ecs::components::Kind;
     use sph_ecs::testing::TinyWorld;
 
     fn accel_after_stage(features: &str) -> DVec2 {
@@ -121,7 +121,7 @@ mod tests {
         // Half a period in, so sin(ωt) = 1 at the predictor.
         w.world.resource_mut::<SimClock>().time = std::f64::consts::FRAC_PI_2;
         w.gather();
-        w.world.run_schedule(sph_ecs::schedule::SphStage);
+        w.world.run_schedule(sph_ecs::app::schedule::SphStage);
         let a = w.world.resource::<SolverArrays>();
         a.acc[a.slot_of[e.index_u32() as usize] as usize]
     }

@@ -7,11 +7,11 @@
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
-use sph_ecs::components::{Obstacle, Position, Velocity};
-use sph_ecs::plugin::{SphPlugin, add_step_systems, plan};
-use sph_ecs::resources::SimClock;
-use sph_ecs::schedule::{RunWhen, StepSystems};
-use sph_ecs::simulation::Simulation;
+use sph_ecs::app::schedule::{RunWhen, StepSystems};
+use sph_ecs::app::simulation::Simulation;
+use sph_ecs::ecs::components::{Obstacle, Position, Velocity};
+use sph_ecs::ecs::resources::SimClock;
+use sph_ecs::plugins::api::{SphPlugin, add_step_systems, plan};
 
 /// The gate's lifting speed (m/s) and where its particles started.
 #[derive(Resource, Clone, Debug, Default)]
@@ -98,8 +98,12 @@ fn main() {
     for step in 0..scene.step_count() {
         sim.step().expect("healthy");
         if step % 1000 == 0 {
-            let s =
-                sph_ecs::diagnostics::sample(&sim.snapshot(), mass, scene.spacing, scene.gravity);
+            let s = sph_ecs::output::diagnostics::sample(
+                &sim.snapshot(),
+                mass,
+                scene.spacing,
+                scene.gravity,
+            );
             println!(
                 "t·sqrt(g/H) = {:.2}: front Z = {:.3}",
                 s.tn,
@@ -136,10 +140,12 @@ mod tests {
         );
         let mut q = sim.world.query::<(&Obstacle, &Velocity)>();
         assert!(q.iter(&sim.world).all(|(_, v)| v.0 == DVec2::new(0.0, 2.0)));
-        let mut f = sim.world.query::<(&sph_ecs::components::Kind, &Position)>();
+        let mut f = sim
+            .world
+            .query::<(&sph_ecs::ecs::components::Kind, &Position)>();
         let front = f
             .iter(&sim.world)
-            .filter(|(k, _)| **k == sph_ecs::components::Kind::Fluid)
+            .filter(|(k, _)| **k == sph_ecs::ecs::components::Kind::Fluid)
             .map(|(_, x)| x.0.x)
             .fold(0.0, f64::max);
         assert!(front < 0.1025, "fluid passed the gate within 5 ms: {front}");

@@ -3,10 +3,13 @@
 use clap::Parser;
 use std::path::PathBuf;
 
-use crate::run::{RunError, RunOptions, run};
+use crate::app::driver::{RunError, RunOptions, run};
+use crate::app::simulation::Simulation;
+use crate::app::sph_app::{SphApp, WorldFactory};
+use crate::numerics::kernels::KernelList;
+use crate::numerics::pair_term::PairTerm;
 use crate::scene;
-use crate::simulation::Simulation;
-use crate::systems::health::CheckpointEvery;
+use crate::scene::health::CheckpointEvery;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -54,8 +57,26 @@ pub struct Cli {
     pub resume: Option<PathBuf>,
 }
 
-/// Runs the command line; returns the process exit code.
+/// Runs the `sph-ecs` command line with the built-in physics; returns the process exit code.
 pub fn main_with_args(args: impl IntoIterator<Item = std::ffi::OsString>) -> i32 {
+    SphApp::new().run_cli_with_args(args)
+}
+
+impl<Ks: KernelList, X: PairTerm> SphApp<Ks, X> {
+    /// Runs the `sph-ecs` command line on this app's physics, with the process's arguments;
+    /// returns the exit code (0, [`EXIT_INPUT`], [`EXIT_UNSTABLE`], [`EXIT_INTERRUPTED`], 1).
+    pub fn run_cli(self) -> i32 {
+        self.run_cli_with_args(std::env::args_os())
+    }
+
+    /// Runs the command line on this app's physics with the given arguments.
+    pub fn run_cli_with_args(self, args: impl IntoIterator<Item = std::ffi::OsString>) -> i32 {
+        cli_main(&self, args)
+    }
+}
+
+/// The command line on `app`'s physics.
+fn cli_main(app: &dyn WorldFactory, args: impl IntoIterator<Item = std::ffi::OsString>) -> i32 {
     let cli = match Cli::try_parse_from(args) {
         Ok(c) => c,
         Err(e) => {
@@ -71,7 +92,13 @@ pub fn main_with_args(args: impl IntoIterator<Item = std::ffi::OsString>) -> i32
         }
     };
     if cli.plan {
-        let sim = Simulation::new(&loaded.scene);
+        let sim = match Simulation::from_app(app, &loaded.scene) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return EXIT_INPUT;
+            }
+        };
         let info = sim.info();
         println!(
             "scene {} ({}): {} particles ({} fluid, {} wall, {} ghost)",
@@ -137,7 +164,7 @@ pub fn main_with_args(args: impl IntoIterator<Item = std::ffi::OsString>) -> i32
         resume: cli.resume.clone(),
         interrupt: Some(interrupt),
     };
-    match pool.install(|| run(&loaded, &opts)) {
+    match pool.install(|| run(app, &loaded, &opts)) {
         Ok(_) => 0,
         Err(e) => {
             eprintln!("error: {e}");

@@ -6,27 +6,14 @@
 //! integrate), kernels in [`kernels`], the equation of state in [`eos`], neighbour search in
 //! [`neighbours`], measurements in [`diagnostics`], files in [`output`].
 
-pub mod checkpoint;
+pub mod app;
 pub mod cli;
-pub mod components;
-pub mod diagnostics;
-pub mod eos;
-pub mod gauges;
-pub mod kernels;
-pub mod neighbours;
-pub mod obstacles;
+pub mod ecs;
+pub mod numerics;
 pub mod output;
 pub mod perf;
-pub mod plugin;
-pub mod reference;
-pub mod resources;
-pub mod run;
+pub mod plugins;
 pub mod scene;
-pub mod scene_text;
-pub mod schedule;
-pub mod setup;
-pub mod simulation;
-pub mod solver_arrays;
 pub mod systems;
 pub mod testing;
 pub mod validate;

@@ -1,5 +1,5 @@
-//! The `sph-ecs` binary: a thin wrapper over the library's command line.
+//! The `sph-ecs` binary: the built-in physics on the library's command line.
 
 fn main() {
-    std::process::exit(sph_ecs::cli::main_with_args(std::env::args_os()));
+    std::process::exit(sph_ecs::app::sph_app::SphApp::new().run_cli());
 }

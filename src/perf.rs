@@ -7,14 +7,14 @@
 use glam::DVec2;
 use std::path::Path;
 
-use crate::components::*;
-use crate::kernels::CubicSpline;
-use crate::resources::{SimParams, Stage};
+use crate::app::simulation::Simulation;
+use crate::ecs::components::*;
+use crate::ecs::resources::{SimParams, Stage};
+use crate::numerics::diffusion::{DiffusionTerm as _, Fourtakas, NoDiffusion};
+use crate::numerics::kernels::CubicSpline;
+use crate::numerics::solver_arrays::SolverArrays;
+use crate::numerics::viscosity::{Artificial, PaperLaminar, ViscousTerm as _};
 use crate::scene::{self, Scene};
-use crate::simulation::Simulation;
-use crate::solver_arrays::SolverArrays;
-use crate::systems::density::{Fourtakas, NoDiffusion};
-use crate::systems::momentum::{Artificial, PaperLaminar};
 use crate::systems::{density, free_surface, ghosts, integrate, interactions, momentum};
 
 /// h/l0 of the benchmark cases (the h = 1.4 l0).
@@ -117,19 +117,14 @@ fn separate_loops(a: &mut SolverArrays, params: &SimParams) {
 
 /// The one-pass interactions the scene's parameters call for, as the schedule runs them.
 fn interactions_of(a: &mut SolverArrays, params: &SimParams) {
+    use interactions::interactions_stage as pass;
+    let (d, v) = (Fourtakas::new(params), PaperLaminar::new(params));
+    let art = Artificial::new(params);
     match (params.delta > 0.0, params.alpha > 0.0) {
-        (true, true) => {
-            interactions::interactions_stage::<CubicSpline, Fourtakas, Artificial>(a, params)
-        }
-        (true, false) => {
-            interactions::interactions_stage::<CubicSpline, Fourtakas, PaperLaminar>(a, params)
-        }
-        (false, true) => {
-            interactions::interactions_stage::<CubicSpline, NoDiffusion, Artificial>(a, params)
-        }
-        (false, false) => {
-            interactions::interactions_stage::<CubicSpline, NoDiffusion, PaperLaminar>(a, params)
-        }
+        (true, true) => pass::<CubicSpline, _>(a, params, &((d, art), ())),
+        (true, false) => pass::<CubicSpline, _>(a, params, &((d, v), ())),
+        (false, true) => pass::<CubicSpline, _>(a, params, &(((), art), ())),
+        (false, false) => pass::<CubicSpline, _>(a, params, &(((), v), ())),
     }
 }
 

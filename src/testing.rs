@@ -3,13 +3,13 @@
 //!
 //! ```
 //! use sph_ecs::testing::TinyWorld;
-//! use sph_ecs::components::{Kind, Density};
+//! use sph_ecs::ecs::components::{Kind, Density};
 //! let mut w = TinyWorld::empty(&TinyWorld::scene(&[]));
 //! let e = w.spawn(Kind::Fluid, glam::DVec2::ZERO, glam::DVec2::ZERO, 985.0);
 //! w.gather();
 //! w.run(sph_ecs::systems::free_surface::detect_free_surface);
 //! w.writeback();
-//! assert!(w.get::<sph_ecs::components::FreeSurface>(e).0);
+//! assert!(w.get::<sph_ecs::ecs::components::FreeSurface>(e).0);
 //! ```
 
 use bevy_ecs::prelude::*;
@@ -17,13 +17,13 @@ use bevy_ecs::system::RunSystemOnce;
 use glam::DVec2;
 use std::path::Path;
 
-use crate::components::*;
-use crate::resources::Features;
+use crate::app::simulation::Simulation;
+use crate::app::sph_app::{SphApp, WorldFactory};
+use crate::ecs::components::*;
+use crate::ecs::resources::Features;
+use crate::ecs::resources::SetupInfo;
+use crate::ecs::sets::SphStep;
 use crate::scene::{self, Scene};
-use crate::setup::{
-    SetupInfo, build_world, insert_resources, params_from_scene, scene_features, scene_mass,
-};
-use crate::simulation::Simulation;
 
 /// A small scene whose fields can be overridden by a snippet of `field: value,` lines.
 const BASE: &str = r#"Scene(
@@ -54,32 +54,33 @@ impl TinyWorld {
     /// The full world of a scene: particles, resources, schedules.
     pub fn from_scene(s: &Scene) -> Self {
         TinyWorld {
-            world: build_world(s),
+            world: SphApp::new()
+                .build_world(s)
+                .unwrap_or_else(|e| panic!("{e}")),
         }
     }
 
     /// A world with a scene's resources and schedules but no particles; spawn them by hand.
     /// Ghost mirroring and the free surface are on whatever the scene says; the rest follows it.
     pub fn empty(s: &Scene) -> Self {
-        let mut world = World::new();
-        let params = params_from_scene(s);
-        let info = SetupInfo {
-            fluid: 0,
-            wall: 0,
-            ghost: 0,
-            mass: scene_mass(s),
-        };
-        let features = Features {
-            ghosts: true,
-            free_surface: true,
-            ..scene_features(s, true)
-        };
-        insert_resources(&mut world, s, params, features, info);
-        TinyWorld { world }
+        let mut w = Self::from_scene(s);
+        let all: Vec<Entity> = w
+            .world
+            .query_filtered::<Entity, With<Kind>>()
+            .iter(&w.world)
+            .collect();
+        for e in all {
+            w.world.despawn(e);
+        }
+        let mut info = w.world.resource_mut::<SetupInfo>();
+        (info.fluid, info.wall, info.ghost) = (0, 0, 0);
+        let mut f = w.world.resource_mut::<Features>();
+        (f.ghosts, f.free_surface) = (true, true);
+        w
     }
 
     /// Adds a plugin's systems and resources.
-    pub fn add_plugin(&mut self, plugin: &dyn crate::plugin::SphPlugin) {
+    pub fn add_plugin(&mut self, plugin: &dyn crate::plugins::api::SphPlugin) {
         plugin.build(&mut self.world);
     }
 
@@ -116,7 +117,7 @@ impl TinyWorld {
 
     /// Runs one whole time step through the real schedule.
     pub fn step(&mut self) {
-        self.world.run_schedule(crate::schedule::SphStep);
+        self.world.run_schedule(SphStep);
     }
 
     /// A component of an entity.

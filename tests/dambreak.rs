@@ -1,8 +1,8 @@
 //! A short dam break through the real schedule: finite, mass exact, front moving right.
 
-use sph_ecs::components::*;
-use sph_ecs::diagnostics::sample;
-use sph_ecs::simulation::Simulation;
+use sph_ecs::app::simulation::Simulation;
+use sph_ecs::ecs::components::*;
+use sph_ecs::output::diagnostics::sample;
 use std::path::Path;
 
 #[test]

@@ -1,10 +1,10 @@
 //! Results do not depend on the thread count: pair sums are per-particle gathers in a fixed
 //! order, and every reduction runs in a fixed order.
 
-use sph_ecs::checkpoint::state_hash;
+use sph_ecs::app::checkpoint::state_hash;
+use sph_ecs::app::simulation::Simulation;
+use sph_ecs::numerics::solver_arrays::PAR_MIN_LEN;
 use sph_ecs::scene::load;
-use sph_ecs::simulation::Simulation;
-use sph_ecs::solver_arrays::PAR_MIN_LEN;
 use std::path::Path;
 
 /// The state hash after each of `checkpoints` steps of a dam break fine enough to run in parallel.

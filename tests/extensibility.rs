@@ -1,10 +1,10 @@
 //! Obstacles, their loads, gauges and the plan on real scenes.
 
 use glam::DVec2;
-use sph_ecs::components::*;
-use sph_ecs::gauges::GaugeLog;
-use sph_ecs::obstacles::ObstacleLoads;
-use sph_ecs::simulation::Simulation;
+use sph_ecs::app::simulation::Simulation;
+use sph_ecs::ecs::components::*;
+use sph_ecs::systems::gauges::GaugeLog;
+use sph_ecs::systems::obstacles::ObstacleLoads;
 use sph_ecs::testing::TinyWorld;
 
 /// Still water 0.1 m deep over a 0.04 m × 0.03 m block on the floor, at l0 = 5 mm, with the

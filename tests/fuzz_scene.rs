@@ -7,8 +7,8 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
+use sph_ecs::app::simulation::Simulation;
 use sph_ecs::scene::{MAX_PARTICLES, Scene, parse};
-use sph_ecs::simulation::Simulation;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;

@@ -2,12 +2,12 @@
 //! action goes on up to its limit; the finite checks name the set that produced a NaN.
 
 use bevy_ecs::prelude::*;
-use sph_ecs::checkpoint::state_hash;
-use sph_ecs::components::Kind;
+use sph_ecs::app::checkpoint::state_hash;
+use sph_ecs::app::schedule::{SphStage, StageSystems};
+use sph_ecs::app::simulation::Simulation;
+use sph_ecs::ecs::components::Kind;
+use sph_ecs::numerics::solver_arrays::SolverArrays;
 use sph_ecs::scene::{Scene, load};
-use sph_ecs::schedule::{SphStage, StageSystems};
-use sph_ecs::simulation::Simulation;
-use sph_ecs::solver_arrays::SolverArrays;
 use sph_ecs::systems::free_surface::detect_free_surface;
 use sph_ecs::systems::health::{Failure, Health, install_finite_checks};
 use std::path::{Path, PathBuf};
@@ -29,7 +29,10 @@ fn sim_of(s: &Scene) -> Simulation {
 }
 
 /// Steps until a failure; returns it with the state hash and clock from before the failed step.
-fn run_to_failure(sim: &mut Simulation, max: u64) -> (Failure, u64, sph_ecs::resources::SimClock) {
+fn run_to_failure(
+    sim: &mut Simulation,
+    max: u64,
+) -> (Failure, u64, sph_ecs::ecs::resources::SimClock) {
     for _ in 0..max {
         let before = state_hash(&mut sim.world);
         let clock = sim.clock();

@@ -2,10 +2,10 @@
 //! spawning mid-run, and bit-identical results on one and two threads.
 
 use glam::DVec2;
-use sph_ecs::components::*;
+use sph_ecs::app::simulation::Simulation;
+use sph_ecs::ecs::components::*;
+use sph_ecs::numerics::solver_arrays::{NeighbourMode, SolverArrays};
 use sph_ecs::perf::dam_break_scene;
-use sph_ecs::simulation::Simulation;
-use sph_ecs::solver_arrays::{NeighbourMode, SolverArrays};
 
 fn sim_with(mode: NeighbourMode) -> Simulation {
     let mut sim = Simulation::new(&dam_break_scene(24));

@@ -1,8 +1,8 @@
 //! Periodic boundaries and the analytic cases that need them.
 
 use glam::DVec2;
-use sph_ecs::components::*;
-use sph_ecs::simulation::Simulation;
+use sph_ecs::app::simulation::Simulation;
+use sph_ecs::ecs::components::*;
 use sph_ecs::testing::TinyWorld;
 use std::path::Path;
 

@@ -2,11 +2,11 @@
 
 use bevy_ecs::entity::Entity;
 use glam::DVec2;
-use sph_ecs::components::*;
-use sph_ecs::eos::Tait;
-use sph_ecs::kernels::{CubicSpline, WendlandC2};
-use sph_ecs::resources::SimParams;
-use sph_ecs::solver_arrays::SolverArrays;
+use sph_ecs::ecs::components::*;
+use sph_ecs::ecs::resources::SimParams;
+use sph_ecs::numerics::eos::Tait;
+use sph_ecs::numerics::kernels::{CubicSpline, WendlandC2};
+use sph_ecs::numerics::solver_arrays::SolverArrays;
 use sph_ecs::systems::density::{self, Fourtakas, MolteniColagrossi};
 use sph_ecs::systems::momentum::{self, Artificial, Morris, PaperLaminar};
 use sph_ecs::testing::TinyWorld;
@@ -129,7 +129,7 @@ fn density_diffusion_smooths_a_bump_and_conserves_mass() {
             "density_diffusion=Fourtakas(0.1)"
         };
         let s = TinyWorld::scene(&[diffusion, "free_surface=Off"]);
-        let params = sph_ecs::setup::params_from_scene(&s);
+        let params = sph_ecs::app::setup::params_from_scene(&s);
         let eos = Tait::new(params.rho0, params.sound_speed, params.gamma);
         // A bump on hydrostatic water under a surface at y = 0.1 m.
         let hydro = |y: f64| eos.hydrostatic_density(0.1 - y, 9.81);
@@ -162,7 +162,7 @@ fn density_diffusion_smooths_a_bump_and_conserves_mass() {
 fn fourtakas_leaves_hydrostatic_density_alone_and_molteni_does_not() {
     let s = TinyWorld::scene(&["density_diffusion=Fourtakas(0.1)", "free_surface=Off"]);
     let p = s.clone();
-    let params = sph_ecs::setup::params_from_scene(&p);
+    let params = sph_ecs::app::setup::params_from_scene(&p);
     let eos = Tait::new(params.rho0, params.sound_speed, params.gamma);
     // Hydrostatic density under a free surface at y = 0.1 m.
     let hydro = |y: f64| eos.hydrostatic_density(0.1 - y, 9.81);

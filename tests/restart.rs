@@ -2,10 +2,12 @@
 //! checkpoints are refused without panicking, and a checkpoint is written atomically.
 
 use bevy_ecs::prelude::*;
-use sph_ecs::checkpoint::{Checkpoint, CheckpointError, DriverState, capture, restore, state_hash};
-use sph_ecs::components::*;
+use sph_ecs::app::checkpoint::{
+    Checkpoint, CheckpointError, DriverState, capture, restore, state_hash,
+};
+use sph_ecs::app::simulation::Simulation;
+use sph_ecs::ecs::components::*;
 use sph_ecs::scene::{Scene, load};
-use sph_ecs::simulation::Simulation;
 use sph_ecs::systems::health::Health;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

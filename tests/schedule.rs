@@ -1,9 +1,9 @@
 //! The real schedule, built on tiny worlds: order, skipped systems, ambiguity detection.
 
 use bevy_ecs::prelude::*;
-use sph_ecs::resources::Features;
-use sph_ecs::schedule::{Plan, SphStage, SphStep, StageSystems, system_order};
-use sph_ecs::solver_arrays::SolverArrays;
+use sph_ecs::app::schedule::{Plan, SphStage, SphStep, StageSystems, system_order};
+use sph_ecs::ecs::resources::Features;
+use sph_ecs::numerics::solver_arrays::SolverArrays;
 use sph_ecs::testing::TinyWorld;
 
 fn position(order: &[String], name: &str) -> usize {
@@ -44,7 +44,8 @@ fn step_and_stage_run_in_the_required_order() {
         .entries
         .iter()
         .filter(|e| {
-            e.schedule == "stage" && !matches!(e.when, sph_ecs::schedule::RunWhen::NotInScene(_))
+            e.schedule == "stage"
+                && !matches!(e.when, sph_ecs::app::schedule::RunWhen::NotInScene(_))
         })
         .map(|e| e.system.clone())
         .collect();
@@ -61,12 +62,12 @@ fn step_and_stage_run_in_the_required_order() {
 fn a_step_runs_every_stage_twice_and_advances_the_clock() {
     let mut w = TinyWorld::from_scene(&TinyWorld::scene(&[]));
     w.step();
-    let clock = *w.world.resource::<sph_ecs::resources::SimClock>();
+    let clock = *w.world.resource::<sph_ecs::ecs::resources::SimClock>();
     assert_eq!(clock.step, 1);
     assert!((clock.time - 1e-4).abs() < 1e-15);
     assert_eq!(
-        *w.world.resource::<sph_ecs::resources::Stage>(),
-        sph_ecs::resources::Stage::Corrector
+        *w.world.resource::<sph_ecs::ecs::resources::Stage>(),
+        sph_ecs::ecs::resources::Stage::Corrector
     );
 }
 
@@ -131,14 +132,14 @@ fn skipped_systems_do_not_run() {
         free_surface: true,
     });
     let wall = w.spawn(
-        sph_ecs::components::Kind::Wall,
+        sph_ecs::ecs::components::Kind::Wall,
         glam::DVec2::new(0.0, 0.0),
         glam::DVec2::ZERO,
         1010.0,
     );
     let ghost = w.spawn_ghost(glam::DVec2::new(0.0, -0.01), 1000.0, wall);
     w.step();
-    assert_eq!(w.get::<sph_ecs::components::Density>(ghost).0, 1000.0);
+    assert_eq!(w.get::<sph_ecs::ecs::components::Density>(ghost).0, 1000.0);
     w.world.insert_resource(Features {
         ghosts: true,
         viscosity: true,
@@ -150,8 +151,8 @@ fn skipped_systems_do_not_run() {
     });
     w.step();
     assert_eq!(
-        w.get::<sph_ecs::components::Density>(ghost).0,
-        w.get::<sph_ecs::components::Density>(wall).0
+        w.get::<sph_ecs::ecs::components::Density>(ghost).0,
+        w.get::<sph_ecs::ecs::components::Density>(wall).0
     );
 }
 

@@ -3,10 +3,10 @@
 //! long ones (minutes), which include the criteria the paper preset does not meet yet (see
 //! docs/STABILITY.md).
 
-use sph_ecs::components::*;
-use sph_ecs::diagnostics::sample;
+use sph_ecs::app::simulation::Simulation;
+use sph_ecs::ecs::components::*;
+use sph_ecs::output::diagnostics::sample;
 use sph_ecs::scene::{Scene, load};
-use sph_ecs::simulation::Simulation;
 use std::path::Path;
 
 /// The presets to stress: scene files with the overrides that select them.

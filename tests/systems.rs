@@ -2,12 +2,12 @@
 
 use bevy_ecs::entity::Entity;
 use glam::DVec2;
-use sph_ecs::components::*;
-use sph_ecs::eos::Tait;
-use sph_ecs::kernels::{CubicSpline, Kernel};
-use sph_ecs::resources::SimParams;
-use sph_ecs::setup::SetupInfo;
-use sph_ecs::systems::density::NoDiffusion;
+use sph_ecs::app::setup::SetupInfo;
+use sph_ecs::ecs::components::*;
+use sph_ecs::ecs::resources::SimParams;
+use sph_ecs::numerics::diffusion::NoDiffusion;
+use sph_ecs::numerics::eos::Tait;
+use sph_ecs::numerics::kernels::{CubicSpline, Kernel};
 use sph_ecs::systems::{density, free_surface, ghosts};
 use sph_ecs::testing::TinyWorld;
 
@@ -137,7 +137,9 @@ fn continuity_is_zero_at_rest_and_positive_under_compression() {
     let c = w.spawn(Kind::Fluid, DVec2::new(0.5, 0.5), DVec2::ZERO, 1000.0);
     w.gather();
     w.run(density::density::<CubicSpline, NoDiffusion>);
-    let arrays = w.world.resource::<sph_ecs::solver_arrays::SolverArrays>();
+    let arrays = w
+        .world
+        .resource::<sph_ecs::numerics::solver_arrays::SolverArrays>();
     let rate = |e| arrays.drho[arrays.slot_of[Entity::index_u32(e) as usize] as usize];
     assert!(
         rate(a) > 0.0 && rate(b) > 0.0,
@@ -166,7 +168,9 @@ fn pair(
 }
 
 fn acc_of(w: &TinyWorld, e: bevy_ecs::entity::Entity) -> DVec2 {
-    let a = w.world.resource::<sph_ecs::solver_arrays::SolverArrays>();
+    let a = w
+        .world
+        .resource::<sph_ecs::numerics::solver_arrays::SolverArrays>();
     a.acc[a.slot_of[e.index_u32() as usize] as usize]
 }
 
@@ -350,8 +354,8 @@ fn gather_and_writeback_round_trip_every_component() {
 /// term, on a moving, splashing state with walls and ghosts.
 #[test]
 fn one_pass_interactions_equal_the_separate_density_and_momentum_loops() {
-    use sph_ecs::kernels::WendlandC2;
-    use sph_ecs::solver_arrays::SolverArrays;
+    use sph_ecs::numerics::kernels::WendlandC2;
+    use sph_ecs::numerics::solver_arrays::SolverArrays;
     use sph_ecs::systems::density::{DiffusionTerm, Fourtakas, MolteniColagrossi};
     use sph_ecs::systems::interactions::interactions_stage;
     use sph_ecs::systems::momentum::{

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::Command;
 
 use glam::DVec2;
-use sph_ecs::components::Kind;
+use sph_ecs::ecs::components::Kind;
 use sph_ecs::output::{Snapshot, vtk::write_vtu};
 
 /// Twelve particles of all three kinds with distinct, non-round values.

@@ -11,12 +11,12 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::Instant;
 
+use sph_ecs::app::simulation::Simulation;
+use sph_ecs::numerics::solver_arrays::{NeighbourMode, SolverArrays};
 use sph_ecs::output::plot::{Series, SeriesStyle, plot_xy};
 use sph_ecs::perf::{
     cpu_seconds, dam_break_scene, paper_scene, peak_rss_bytes, per_side_for, stage_times,
 };
-use sph_ecs::simulation::Simulation;
-use sph_ecs::solver_arrays::{NeighbourMode, SolverArrays};
 
 /// Command-line options of the scaling run.
 #[derive(Parser, Debug)]

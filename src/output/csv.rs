@@ -4,8 +4,8 @@
 use std::io;
 use std::path::Path;
 
-use crate::diagnostics::Sample;
 use crate::output::atomic::write_atomic;
+use crate::output::diagnostics::Sample;
 
 /// Column names of the time series, SI units.
 pub const HEADER: &str =

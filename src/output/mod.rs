@@ -2,12 +2,13 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod diagnostics;
 pub mod plot;
 pub mod vtk;
 
 use glam::DVec2;
 
-use crate::components::Kind;
+use crate::ecs::components::Kind;
 
 /// A copy of the particle state at one instant, read from the components, for writers.
 #[derive(Clone, Debug, Default)]

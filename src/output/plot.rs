@@ -19,7 +19,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::Snapshot;
 use super::atomic::write_bytes_atomic;
-use crate::components::Kind;
+use crate::ecs::components::Kind;
 
 /// The font, embedded so text renders without any system font configuration.
 static FONT: &[u8] = include_bytes!(concat!(

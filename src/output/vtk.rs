@@ -164,7 +164,7 @@ fn xml_escape(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::components::Kind;
+    use crate::ecs::components::Kind;
     use glam::DVec2;
 
     fn sample() -> Snapshot {

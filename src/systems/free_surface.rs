@@ -3,9 +3,9 @@
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::components::Kind;
-use crate::resources::SimParams;
-use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+use crate::ecs::components::Kind;
+use crate::ecs::resources::SimParams;
+use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 
 /// Flags free-surface fluid particles and sets their pressure to 0 (gauge).
 pub fn free_surface_stage(arrays: &mut SolverArrays, params: &SimParams) {

@@ -2,7 +2,7 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::solver_arrays::SolverArrays;
+use crate::numerics::solver_arrays::SolverArrays;
 
 /// Copies ρ and p from each ghost's wall particle (the one along the wall normal; in a corner
 /// block, the corner particle).

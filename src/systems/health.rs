@@ -10,261 +10,13 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;
 
-use crate::components::*;
-use crate::output::Snapshot;
-use crate::resources::{SimClock, SimParams};
-use crate::schedule::{Plan, STAGE_SETS, SphStage, SphStep, StepSystems};
-use crate::setup::SetupInfo;
-use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
-
-/// What to do when a particle fails a check.
-#[derive(serde::Deserialize, Debug, Clone, Copy, PartialEq)]
-pub enum HealthAction {
-    /// Stop the run (exit code 3) with the failure and the last good state.
-    Stop,
-    /// Drop the failing fluid particle and go on, until more than this fraction of the initial
-    /// fluid particles has been dropped; then stop. Failures of wall or ghost particles stop.
-    Drop(f64),
-}
-
-/// How often the driver writes a checkpoint.
-#[derive(serde::Deserialize, Debug, Clone, Copy, PartialEq)]
-pub enum CheckpointEvery {
-    /// Every this many steps.
-    Steps(u64),
-    /// Every this many seconds of wall-clock time.
-    WallSeconds(f64),
-}
-
-impl std::str::FromStr for CheckpointEvery {
-    type Err = String;
-    /// `500` (steps), `500steps`, or a wall-clock interval `30s`, `10m`, `2h`.
-    fn from_str(s: &str) -> Result<Self, String> {
-        let t = s.trim();
-        let bad = || {
-            format!(
-                "`{s}` is not a checkpoint interval: give steps (500) or wall-clock time (30s, 10m, 2h)"
-            )
-        };
-        let steps = t.strip_suffix("steps").unwrap_or(t);
-        if let Ok(n) = steps.trim().parse::<u64>() {
-            return if n == 0 {
-                Err(format!(
-                    "`{s}`: the checkpoint interval must be at least 1 step"
-                ))
-            } else {
-                Ok(CheckpointEvery::Steps(n))
-            };
-        }
-        let (num, scale) = match t.chars().last() {
-            Some('s') => (&t[..t.len() - 1], 1.0),
-            Some('m') => (&t[..t.len() - 1], 60.0),
-            Some('h') => (&t[..t.len() - 1], 3600.0),
-            _ => return Err(bad()),
-        };
-        let v: f64 = num.trim().parse().map_err(|_| bad())?;
-        if !(v.is_finite() && v > 0.0) {
-            return Err(format!(
-                "`{s}`: the checkpoint interval must be a positive time"
-            ));
-        }
-        Ok(CheckpointEvery::WallSeconds(v * scale))
-    }
-}
-
-/// Health-check settings of a scene (the `health` field).
-#[derive(serde::Deserialize, Debug, Clone, PartialEq, Resource)]
-#[serde(deny_unknown_fields, default)]
-pub struct HealthConfig {
-    /// Allowed density of fluid and wall particles, as fractions of ρ0 [(0.7, 1.3), as
-    /// DualSPHysics's 700–1300 kg/m³]; free-surface particles (p = 0) need only ρ > 0 below it.
-    pub density_band: (f64, f64),
-    /// Largest allowed fluid speed, as a fraction of the sound speed C [0.5]. Weakly
-    /// compressible SPH assumes |u| ≲ 0.1 C; a particle at half of C has blown up.
-    pub max_speed: f64,
-    /// Smallest allowed distance from a fluid particle to any other particle, as a fraction of
-    /// the spacing l0 [0: off]. Opt-in: the shipped dam breaks pair particles in ordinary flow
-    /// (0.097 l0 in the paper preset's splashes, 0.02 l0 near the wall in the modern preset at
-    /// a/l0 = 40), so any default would stop them.
-    pub min_distance: f64,
-    /// What to do on a failure \[Stop\].
-    pub action: HealthAction,
-    /// Write a checkpoint this often [None]; `--checkpoint-every` overrides it.
-    pub checkpoint_every: Option<CheckpointEvery>,
-}
-
-impl Default for HealthConfig {
-    fn default() -> Self {
-        HealthConfig {
-            density_band: (0.7, 1.3),
-            max_speed: 0.5,
-            min_distance: 0.0,
-            action: HealthAction::Stop,
-            checkpoint_every: None,
-        }
-    }
-}
-
-impl HealthConfig {
-    /// Checks the values; returns the offending field path (as in the scene) and the message.
-    pub fn check(&self) -> Result<(), (&'static str, String)> {
-        let (lo, hi) = self.density_band;
-        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < 1.0 && hi > 1.0) {
-            return Err((
-                "health.density_band",
-                format!(
-                    "`health.density_band` (fractions of rho0) must be (low, high) with 0 < low < 1 < high, got ({lo}, {hi})"
-                ),
-            ));
-        }
-        if !(self.max_speed.is_finite() && self.max_speed > 0.0) {
-            return Err((
-                "health.max_speed",
-                format!(
-                    "`health.max_speed` (a fraction of the sound speed) must be positive, got {}",
-                    self.max_speed
-                ),
-            ));
-        }
-        if !(self.min_distance.is_finite() && (0.0..1.0).contains(&self.min_distance)) {
-            return Err((
-                "health.min_distance",
-                format!(
-                    "`health.min_distance` (a fraction of l0) must be in [0, 1), got {}",
-                    self.min_distance
-                ),
-            ));
-        }
-        if let HealthAction::Drop(f) = self.action
-            && !(f.is_finite() && f > 0.0 && f <= 1.0)
-        {
-            return Err((
-                "health.action",
-                format!(
-                    "`Drop({f})`: the fraction of fluid particles that may be dropped must be in (0, 1]"
-                ),
-            ));
-        }
-        match self.checkpoint_every {
-            Some(CheckpointEvery::Steps(0)) => Err((
-                "health.checkpoint_every",
-                "`health.checkpoint_every` must be at least 1 step".to_string(),
-            )),
-            Some(CheckpointEvery::WallSeconds(s)) if !(s.is_finite() && s > 0.0) => Err((
-                "health.checkpoint_every",
-                format!("`health.checkpoint_every` must be a positive time, got {s} s"),
-            )),
-            _ => Ok(()),
-        }
-    }
-}
-
-/// Why a run stopped.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Failure {
-    /// The neighbour grid could not be built.
-    Neighbours(String),
-    /// A particle failed a check.
-    Particle {
-        /// Which check, with the offending value and the limit.
-        check: String,
-        /// Step number (the step whose result failed).
-        step: u64,
-        /// Time at the end of that step, s.
-        time: f64,
-        /// The particle.
-        entity: Entity,
-        /// Its kind.
-        kind: Kind,
-        /// Its position, m.
-        pos: DVec2,
-        /// Its velocity, m/s.
-        vel: DVec2,
-        /// Its density, kg/m³.
-        rho: f64,
-        /// How many other particles failed a check in the same step.
-        others: usize,
-    },
-    /// A component became non-finite after the health check (found by the finite checks).
-    NonFinite(String),
-    /// Dropping failing particles would exceed the scene's limit.
-    TooManyDropped {
-        /// The limit, particles.
-        limit: u64,
-        /// Dropped before this step.
-        dropped: u64,
-        /// The first failure of this step.
-        first: Box<Failure>,
-    },
-}
-
-impl std::fmt::Display for Failure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Failure::Neighbours(m) => write!(f, "neighbour search failed: {m}"),
-            Failure::NonFinite(m) => write!(f, "non-finite value {m}"),
-            Failure::Particle {
-                check,
-                step,
-                time,
-                entity,
-                kind,
-                pos,
-                vel,
-                rho,
-                others,
-            } => {
-                write!(
-                    f,
-                    "{check}: step {step}, t = {time:.6} s, {} particle {entity} at ({:.6}, {:.6}) m, velocity ({:.4}, {:.4}) m/s, density {rho:.3} kg/m³",
-                    kind.name(),
-                    pos.x,
-                    pos.y,
-                    vel.x,
-                    vel.y
-                )?;
-                if *others > 0 {
-                    write!(
-                        f,
-                        " ({others} other particle{} failed too)",
-                        if *others == 1 { "" } else { "s" }
-                    )?;
-                }
-                Ok(())
-            }
-            Failure::TooManyDropped {
-                limit,
-                dropped,
-                first,
-            } => write!(
-                f,
-                "too many particles dropped ({dropped} so far, at most {limit} allowed by health.action): {first}"
-            ),
-        }
-    }
-}
-
-/// Health state of the run.
-#[derive(Resource, Default, Debug)]
-pub struct Health {
-    /// Set once; the driver stops the run when it is.
-    pub failure: Option<Failure>,
-    /// Fluid particles dropped so far (`health.action: Drop`).
-    pub dropped: u64,
-    /// The particles dropped by the last step, for the driver to report.
-    pub dropped_last_step: Vec<Failure>,
-    /// The clock after the last step that passed the checks (a stop rolls back to it).
-    pub last_good: SimClock,
-    /// Where a non-finite value first appeared, when the finite checks are installed.
-    pub first_non_finite: Option<String>,
-}
-
-impl Health {
-    /// Records a failure (the first one wins).
-    pub fn fail(&mut self, f: Failure) {
-        self.failure.get_or_insert(f);
-    }
-}
+use crate::ecs::components::*;
+pub use crate::ecs::health::{Failure, Health};
+use crate::ecs::plan::Plan;
+use crate::ecs::resources::{SetupInfo, SimClock, SimParams};
+use crate::ecs::sets::{STAGE_SETS, Slot, SphStage, SphStep, StepSystems};
+use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+pub use crate::scene::health::{CheckpointEvery, HealthAction, HealthConfig};
 
 /// The limits of one run, resolved from the scene's settings and parameters.
 #[derive(Clone, Copy, Debug)]
@@ -451,26 +203,6 @@ pub fn check_health(
     }
 }
 
-/// The state held in the solver arrays (after a failed step: the failed state), for a file.
-pub fn arrays_snapshot(arrays: &SolverArrays, params: &SimParams, time: f64) -> Snapshot {
-    let mut snap = Snapshot {
-        time,
-        tn: params.tn(time),
-        ..Default::default()
-    };
-    let mut slots: Vec<usize> = (0..arrays.len()).collect();
-    slots.sort_by_key(|&i| arrays.kind[i].code());
-    for i in slots {
-        snap.kind.push(arrays.kind[i]);
-        snap.position.push(arrays.pos[i]);
-        snap.velocity.push(arrays.vel[i]);
-        snap.density.push(arrays.rho[i]);
-        snap.pressure.push(arrays.p[i]);
-        snap.free_surface.push(arrays.free_surface[i]);
-    }
-    snap
-}
-
 /// The first non-finite value in the solver arrays, described.
 fn first_non_finite_slot(a: &SolverArrays) -> Option<String> {
     let bad_vec = |v: &[DVec2]| v.iter().position(|x| !x.is_finite());
@@ -497,15 +229,9 @@ fn first_non_finite_slot(a: &SolverArrays) -> Option<String> {
 }
 
 /// The systems of a set, from the plan, for naming the culprit.
-fn systems_of(plan: Option<&Plan>, schedule: &str, set: &str) -> String {
+fn systems_of(plan: Option<&Plan>, slot: Slot) -> String {
     let names: Vec<&str> = plan
-        .map(|p| {
-            p.entries
-                .iter()
-                .filter(|e| e.schedule == schedule && e.set == set)
-                .map(|e| e.system.split(' ').next().unwrap_or(""))
-                .collect()
-        })
+        .map(|p| p.in_slot(slot).map(|e| e.system.as_str()).collect())
         .unwrap_or_default();
     if names.is_empty() {
         "a user system in that set".to_string()
@@ -531,7 +257,7 @@ pub fn install_finite_checks(world: &mut World) {
                     let name = format!("{set:?}");
                     health.first_non_finite = Some(format!(
                         "after the {name} set ({}), {w}",
-                        systems_of(plan.as_deref(), "stage", &name)
+                        systems_of(plan.as_deref(), Slot::Stage(set))
                     ));
                 }
             };
@@ -568,7 +294,7 @@ pub fn install_finite_checks(world: &mut World) {
                 });
                 if let Some((e, k, ..)) = bad {
                     let name = format!("{set:?}");
-                    let culprit = systems_of(plan.as_deref(), "step", &name);
+                    let culprit = systems_of(plan.as_deref(), Slot::Step(set));
                     let msg = format!(
                         "after the {name} set ({culprit}), in the components of {} particle {e}",
                         k.name()

@@ -5,9 +5,9 @@
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::components::Kind;
-use crate::resources::{SimClock, SimParams, Stage, TimeStep};
-use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+use crate::ecs::components::Kind;
+use crate::ecs::resources::{Integrator, SimClock, SimParams, Stage, TimeStep};
+use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 
 /// One half of the symplectic step on the arrays; advances the clock after the corrector.
 ///
@@ -185,17 +185,17 @@ pub fn verlet_stage(
     }
 }
 
-/// System: the Verlet integrator, Euler every `euler_every` steps as the [`Integrator`](crate::schedule::Integrator) says.
+/// System: the Verlet integrator, Euler every `euler_every` steps as the [`Integrator`] says.
 pub fn verlet(
     mut arrays: ResMut<SolverArrays>,
     mut hist: ResMut<VerletHistory>,
     params: Res<SimParams>,
-    integrator: Res<crate::schedule::Integrator>,
+    integrator: Res<Integrator>,
     mut clock: ResMut<SimClock>,
     mut ts: ResMut<TimeStep>,
 ) {
     let every = match *integrator {
-        crate::schedule::Integrator::Verlet { euler_every } => euler_every.max(1) as u64,
+        Integrator::Verlet { euler_every } => euler_every.max(1) as u64,
         _ => 1,
     };
     let euler = clock.step % every == 0;

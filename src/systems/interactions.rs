@@ -2,8 +2,10 @@
 //! diffusion) and du/dt (momentum, eq. 11: pressure, viscosity, gravity) in one walk over the
 //! neighbour pairs, so the walk, |r_ab| and ∇W are computed once per pair instead of twice.
 //!
-//! The sums are those of the density system followed by the momentum system, term by term and
-//! in the same order, so the results agree bit for bit (tests/systems.rs checks it). Nothing
+//! The loop adds continuity and pressure, then the scene's [`PairTerm`]s in order (its δ-SPH
+//! diffusion, its viscosity, a user's terms): with the built-in terms the sums are those of the
+//! density system followed by the momentum system, term by term and in the same order, so the
+//! results agree bit for bit (tests/systems.rs checks it). Nothing
 //! between the two stages may change what dρ/dt reads: the built-in Ghosts and FreeSurface
 //! systems (`mirror_ghosts`, `wall_pressure`, `no_slip_walls`, `refresh_image_walls`,
 //! `detect_free_surface`) only touch ghost and wall density and pressure, the walls' no-slip
@@ -14,20 +16,25 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;
 
-use crate::components::Kind;
-use crate::kernels::Kernel;
-use crate::resources::SimParams;
-use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
-use crate::systems::density::{DiffusionTerm, NoDiffusion, continuity_rate, fill_volumes};
-use crate::systems::momentum::{ViscousTerm, fill_pressure_factors, no_slip_ready};
+use crate::ecs::components::Kind;
+use crate::ecs::resources::SimParams;
+use crate::numerics::diffusion::NoDiffusion;
+use crate::numerics::kernels::Kernel;
+use crate::numerics::pair_term::{Pair, PairTerm};
+use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+use crate::systems::density::{continuity_rate, fill_volumes};
+use crate::systems::momentum::{fill_pressure_factors, no_slip_ready};
+
+/// The pair terms of a scene's interaction loop, built once.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct PairTerms<T: PairTerm>(pub T);
 
 /// (dρ/dt, du/dt) of one fluid particle.
 #[inline(always)]
-pub(crate) fn fluid_rates<K: Kernel, D: DiffusionTerm, V: ViscousTerm, const NO_SLIP: bool>(
+pub(crate) fn fluid_rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
     a: &SolverArrays,
     kernel: &K,
-    diff: &D,
-    visc: &V,
+    terms: &T,
     gravity: DVec2,
     i: usize,
 ) -> (f64, DVec2) {
@@ -44,7 +51,6 @@ pub(crate) fn fluid_rates<K: Kernel, D: DiffusionTerm, V: ViscousTerm, const NO_
         let (m_b, rho_b, ub) = (mass[b], rho[b], vel[b]);
         let fluid_b = fluid[b];
         drho += m_b * (ua - ub).dot(grad);
-        drho += fluid_b * diff.pair(rho_a, rho_b, y_a, pos[b].y, vol[b], rab, r, grad);
         acc -= grad * (m_b * (pa + p_rho2[b]));
         let (uab, shear) = if NO_SLIP {
             (ua - ub - visc_dv[b], 1.0)
@@ -52,33 +58,50 @@ pub(crate) fn fluid_rates<K: Kernel, D: DiffusionTerm, V: ViscousTerm, const NO_
             // Slip walls: fluid neighbours only.
             (ua - ub, fluid_b)
         };
-        acc += visc.pair(m_b, rho_a, rho_b, uab, rab, r, grad, shear);
+        let pair = Pair {
+            arrays: a,
+            a: i,
+            b,
+            rab,
+            r,
+            grad,
+            rho_a,
+            rho_b,
+            m_b,
+            vol_b: vol[b],
+            y_a,
+            y_b: pos[b].y,
+            uab,
+            shear,
+            fluid_b,
+        };
+        terms.add(&pair, &mut drho, &mut acc);
     });
     (drho, acc + gravity)
 }
 
 /// dρ/dt of every fluid and wall particle and du/dt of every fluid particle (0 for the rest).
-pub fn interactions_stage<K: Kernel, D: DiffusionTerm, V: ViscousTerm>(
+pub fn interactions_stage<K: Kernel, T: PairTerm>(
     arrays: &mut SolverArrays,
     params: &SimParams,
+    terms: &T,
 ) {
     fill_volumes(arrays);
     fill_pressure_factors(arrays);
     if no_slip_ready(arrays, params) {
-        rates::<K, D, V, true>(arrays, params);
+        rates::<K, T, true>(arrays, params, terms);
     } else {
-        rates::<K, D, V, false>(arrays, params);
+        rates::<K, T, false>(arrays, params, terms);
     }
 }
 
 /// The pass, for one choice of wall shear.
-fn rates<K: Kernel, D: DiffusionTerm, V: ViscousTerm, const NO_SLIP: bool>(
+fn rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
     arrays: &mut SolverArrays,
     params: &SimParams,
+    terms: &T,
 ) {
     let kernel = K::new(params.h);
-    let diff = D::new(params);
-    let visc = V::new(params);
     let mut drho = std::mem::take(&mut arrays.drho);
     let mut acc = std::mem::take(&mut arrays.acc);
     let a = &*arrays;
@@ -88,9 +111,7 @@ fn rates<K: Kernel, D: DiffusionTerm, V: ViscousTerm, const NO_SLIP: bool>(
         .with_min_len(PAR_MIN_LEN)
         .for_each(|(i, (d, u))| {
             (*d, *u) = match a.kind[i] {
-                Kind::Fluid => {
-                    fluid_rates::<K, D, V, NO_SLIP>(a, &kernel, &diff, &visc, params.gravity, i)
-                }
+                Kind::Fluid => fluid_rates::<K, T, NO_SLIP>(a, &kernel, terms, params.gravity, i),
                 // Diffusion acts between fluid particles only.
                 Kind::Wall => (continuity_rate(a, &kernel, &NoDiffusion, i), DVec2::ZERO),
                 Kind::Ghost => (0.0, DVec2::ZERO),
@@ -100,10 +121,11 @@ fn rates<K: Kernel, D: DiffusionTerm, V: ViscousTerm, const NO_SLIP: bool>(
     arrays.acc = acc;
 }
 
-/// System: the pair pass with kernel `K`, diffusion term `D` and viscous term `V`.
-pub fn interactions<K: Kernel, D: DiffusionTerm, V: ViscousTerm>(
+/// System: the pair pass with kernel `K` and the pair terms `T`.
+pub fn interactions<K: Kernel, T: PairTerm>(
     mut arrays: ResMut<SolverArrays>,
     params: Res<SimParams>,
+    terms: Res<PairTerms<T>>,
 ) {
-    interactions_stage::<K, D, V>(&mut arrays, &params);
+    interactions_stage::<K, T>(&mut arrays, &params, &terms.0);
 }

@@ -2,13 +2,16 @@
 
 pub mod density;
 pub mod free_surface;
+pub mod gauges;
 pub mod ghosts;
 pub mod health;
 pub mod integrate;
 pub mod interactions;
 pub mod momentum;
 pub mod neighbours;
+pub mod obstacles;
 pub mod periodic;
+pub mod stages;
 pub mod time_step;
 pub mod wall_pressure;
 pub mod writeback;

@@ -10,9 +10,9 @@ use glam::DVec2;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use crate::components::*;
-use crate::resources::SimParams;
-use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+use crate::ecs::components::*;
+use crate::ecs::resources::SimParams;
+use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 use crate::systems::health::{Failure, Health};
 
 /// What the gather keeps between steps to avoid allocation and re-sorting.

@@ -7,9 +7,9 @@
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 
-use crate::components::Position;
-use crate::resources::SimParams;
-use crate::solver_arrays::SolverArrays;
+use crate::ecs::components::Position;
+use crate::ecs::resources::SimParams;
+use crate::numerics::solver_arrays::SolverArrays;
 use crate::systems::health::{Failure, Health};
 
 /// The periodic box and the images of the current step.

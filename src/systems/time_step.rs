@@ -2,8 +2,8 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::resources::{SimParams, TimeStep};
-use crate::solver_arrays::SolverArrays;
+use crate::ecs::resources::{SimParams, TimeStep};
+use crate::numerics::solver_arrays::SolverArrays;
 
 /// Δt = cfl · min(h / (C + max|u|), sqrt(h / max|a|), h² / (8ν)), capped at the scene's
 /// `time_step`: the acoustic (and velocity), force and viscous limits of Monaghan and Morris.

@@ -5,11 +5,11 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;
 
-use crate::components::Kind;
-use crate::eos::Tait;
-use crate::kernels::Kernel;
-use crate::resources::SimParams;
-use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+use crate::ecs::components::Kind;
+use crate::ecs::resources::SimParams;
+use crate::numerics::eos::Tait;
+use crate::numerics::kernels::Kernel;
+use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 
 /// p_w = (Σ_f p_f W_wf + g·Σ_f ρ_f (r_w − r_f) W_wf) / Σ_f W_wf for fixed walls, clamped at 0
 /// so walls never pull fluid; ρ_w from the inverse EOS. A wall with no fluid near keeps p = 0.

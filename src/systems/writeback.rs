@@ -3,8 +3,8 @@
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-use crate::components::*;
-use crate::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+use crate::ecs::components::*;
+use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 
 /// The components the writeback sets.
 pub type WritebackQuery<'w, 's> = Query<

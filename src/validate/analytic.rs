@@ -4,8 +4,8 @@
 use std::path::Path;
 use std::time::Instant;
 
-use crate::components::{Kind, Mass, Position, Velocity};
-use crate::simulation::Simulation;
+use crate::app::simulation::Simulation;
+use crate::ecs::components::{Kind, Mass, Position, Velocity};
 
 /// One analytic run: resolution, wall time, error.
 #[derive(Clone, Debug)]

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use super::metrics::{best_shift, rms_shifted};
 use super::{Preset, RunRecord, run_scene, scene_at};
-use crate::reference::read_xy;
+use crate::scene::reference::read_xy;
 
 /// Column width a, m (both columns; the 2:1 one is 2a tall).
 pub const WIDTH: f64 = 0.1;

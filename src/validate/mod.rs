@@ -13,10 +13,10 @@ pub mod still_tank;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::diagnostics::{Sample, sample};
+use crate::app::simulation::Simulation;
 use crate::output::Snapshot;
+use crate::output::diagnostics::{Sample, sample};
 use crate::scene::{self, Scene};
-use crate::simulation::Simulation;
 
 /// A named set of physics defaults, stored as a scene file.
 #[derive(Clone, Debug)]
@@ -186,7 +186,7 @@ pub fn run_scene(scene: &Scene, label: &str, sample_every: f64, snap_times: &[f6
     rec.fluid_end = last
         .kind
         .iter()
-        .filter(|k| **k == crate::components::Kind::Fluid)
+        .filter(|k| **k == crate::ecs::components::Kind::Fluid)
         .count();
     eprintln!(
         "  [{label}] done: {} steps in {:.1} s wall",

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use super::{Preset, RunRecord, run_scene, scene_at};
-use crate::components::Kind;
+use crate::ecs::components::Kind;
 use crate::output::Snapshot;
 
 /// Water depth H, m.

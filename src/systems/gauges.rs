@@ -8,65 +8,15 @@
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
-use serde::Deserialize;
 use std::io;
 use std::path::Path;
 
-use crate::kernels::Kernel;
-use crate::obstacles::ObstacleLoads;
+use crate::ecs::resources::{SimClock, SimParams};
+use crate::numerics::kernels::{ActiveKernel, KernelFn};
+use crate::numerics::solver_arrays::SolverArrays;
 use crate::output::atomic::write_atomic;
-use crate::resources::{SimClock, SimParams};
-use crate::solver_arrays::SolverArrays;
-
-/// One gauge.
-#[derive(Deserialize, Debug, Clone, PartialEq)]
-pub enum Gauge {
-    /// Pressure at a point, Pa.
-    Pressure {
-        /// Column name in the CSV.
-        name: String,
-        /// x, m.
-        x: f64,
-        /// y, m.
-        y: f64,
-    },
-    /// Free-surface height above the floor at a given x, m.
-    Elevation {
-        /// Column name in the CSV.
-        name: String,
-        /// x, m.
-        x: f64,
-    },
-    /// Velocity at a point, m/s (two columns, `_ux` and `_uy`).
-    Velocity {
-        /// Column name prefix in the CSV.
-        name: String,
-        /// x, m.
-        x: f64,
-        /// y, m.
-        y: f64,
-    },
-}
-
-impl Gauge {
-    /// The gauge's CSV column names.
-    pub fn columns(&self) -> Vec<String> {
-        match self {
-            Gauge::Pressure { name, .. } => vec![format!("{name}_Pa")],
-            Gauge::Elevation { name, .. } => vec![format!("{name}_m")],
-            Gauge::Velocity { name, .. } => vec![format!("{name}_ux"), format!("{name}_uy")],
-        }
-    }
-
-    /// The gauge's name.
-    pub fn name(&self) -> &str {
-        match self {
-            Gauge::Pressure { name, .. }
-            | Gauge::Elevation { name, .. }
-            | Gauge::Velocity { name, .. } => name,
-        }
-    }
-}
+pub use crate::scene::shapes::Gauge;
+use crate::systems::obstacles::ObstacleLoads;
 
 /// The scene's gauges and every sample taken.
 #[derive(Resource, Clone, Debug, Default)]
@@ -125,7 +75,7 @@ fn for_each_fluid_near(a: &SolverArrays, p: DVec2, radius: f64, mut f: impl FnMu
 }
 
 /// Shepard-interpolated pressure and velocity at `p`; `None` with no fluid in reach.
-pub fn interpolate<K: Kernel>(a: &SolverArrays, k: &K, p: DVec2) -> Option<(f64, DVec2)> {
+pub fn interpolate(a: &SolverArrays, k: &dyn KernelFn, p: DVec2) -> Option<(f64, DVec2)> {
     let (mut sw, mut sp, mut su) = (0.0, 0.0, DVec2::ZERO);
     for_each_fluid_near(a, p, k.support(), |b, r| {
         let w = k.w(r) * a.mass[b] / a.rho[b];
@@ -138,7 +88,7 @@ pub fn interpolate<K: Kernel>(a: &SolverArrays, k: &K, p: DVec2) -> Option<(f64,
 
 /// The free-surface height at `x`: the highest y, in steps of l0/4, where the kernel sum of
 /// fluid volume Σ V_b W reaches one half (half a particle's neighbourhood is water).
-pub fn elevation<K: Kernel>(a: &SolverArrays, k: &K, x: f64, l0: f64, top: f64) -> f64 {
+pub fn elevation(a: &SolverArrays, k: &dyn KernelFn, x: f64, l0: f64, top: f64) -> f64 {
     let mut level = 0.0;
     let mut y = 0.0;
     while y <= top {
@@ -155,8 +105,9 @@ pub fn elevation<K: Kernel>(a: &SolverArrays, k: &K, x: f64, l0: f64, top: f64) 
 }
 
 /// Samples every gauge and obstacle load every `every` steps, after the writeback.
-pub fn sample_gauges<K: Kernel>(
+pub fn sample_gauges(
     arrays: Res<SolverArrays>,
+    kernel: Res<ActiveKernel>,
     params: Res<SimParams>,
     clock: Res<SimClock>,
     loads: Option<Res<ObstacleLoads>>,
@@ -165,17 +116,17 @@ pub fn sample_gauges<K: Kernel>(
     if clock.step % log.every.max(1) != 0 {
         return;
     }
-    let k = K::new(params.h);
+    let k = &*kernel.0;
     let mut row = vec![clock.time];
     let top = params.domain.1.y.min(10.0 * params.depth);
     for g in &log.gauges {
         match g {
             Gauge::Pressure { x, y, .. } => {
-                row.push(interpolate(&arrays, &k, DVec2::new(*x, *y)).map_or(0.0, |v| v.0));
+                row.push(interpolate(&arrays, k, DVec2::new(*x, *y)).map_or(0.0, |v| v.0));
             }
-            Gauge::Elevation { x, .. } => row.push(elevation(&arrays, &k, *x, params.spacing, top)),
+            Gauge::Elevation { x, .. } => row.push(elevation(&arrays, k, *x, params.spacing, top)),
             Gauge::Velocity { x, y, .. } => {
-                let u = interpolate(&arrays, &k, DVec2::new(*x, *y)).map_or(DVec2::ZERO, |v| v.1);
+                let u = interpolate(&arrays, k, DVec2::new(*x, *y)).map_or(DVec2::ZERO, |v| v.1);
                 row.extend([u.x, u.y]);
             }
         }

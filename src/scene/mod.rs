@@ -4,7 +4,12 @@ use serde::Deserialize;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use crate::scene_text::{apply_set, find_field, line_col};
+pub mod health;
+pub mod reference;
+pub mod shapes;
+pub mod text;
+
+use crate::scene::text::{apply_set, find_field, line_col};
 
 /// A time given either in seconds or as the dimensionless t·sqrt(g/H).
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
@@ -41,13 +46,15 @@ pub enum SoundSpeed {
 }
 
 /// Smoothing kernel.
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Deserialize, Debug, Clone, PartialEq, Eq, Default)]
 pub enum KernelChoice {
     /// The paper's cubic spline, eq. (21).
     #[default]
     CubicSpline,
     /// Wendland C2.
     WendlandC2,
+    /// A kernel a program built on sph-ecs adds (`SphApp::add_kernel`), by its name.
+    Named(String),
 }
 
 /// Boundary treatment of the tank walls.
@@ -248,10 +255,10 @@ pub struct Scene {
     pub features: Vec<String>,
     /// Obstacles made of wall particles, inside the tank.
     #[serde(default)]
-    pub obstacles: Vec<crate::obstacles::Shape>,
+    pub obstacles: Vec<crate::scene::shapes::Shape>,
     /// Point gauges sampled into `gauges.csv` at the output rate.
     #[serde(default)]
-    pub gauges: Vec<crate::gauges::Gauge>,
+    pub gauges: Vec<crate::scene::shapes::Gauge>,
     /// Periodic directions \[none\].
     #[serde(default)]
     pub periodic: Periodic,
@@ -273,7 +280,7 @@ pub struct Scene {
     pub initial_flow: InitialFlow,
     /// Health checks and what to do when one fails.
     #[serde(default)]
-    pub health: crate::systems::health::HealthConfig,
+    pub health: crate::scene::health::HealthConfig,
 }
 
 mod defaults {

@@ -4,41 +4,22 @@
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use std::collections::HashMap;
+use std::sync::Arc;
 
-use crate::components::*;
-use crate::eos::Tait;
-use crate::kernels::{CubicSpline, Kernel, WendlandC2};
-use crate::resources::{Features, SimClock, SimParams, Stage};
-use crate::scene::{
-    Boundary, Diffusion, FreeSurfaceChoice, IntegratorChoice, KernelChoice, Scene, ViscousModel,
+use crate::ecs::components::*;
+use crate::ecs::resources::{
+    Features, Integrator, PhysicsChoice, SceneFeatures, SetupInfo, SimClock, SimParams, Stage,
 };
-use crate::schedule::{Integrator, PhysicsChoice};
-use crate::solver_arrays::SolverArrays;
+use crate::numerics::eos::Tait;
+use crate::numerics::kernels::{ActiveKernel, Kernel};
+use crate::numerics::solver_arrays::SolverArrays;
+use crate::scene::{Boundary, Diffusion, FreeSurfaceChoice, IntegratorChoice, Scene, ViscousModel};
 use crate::systems::health::Health;
 use crate::systems::neighbours::GatherScratch;
 
-/// Particle counts and the particle mass, as built.
-#[derive(Resource, Clone, Copy, Debug, PartialEq)]
-pub struct SetupInfo {
-    /// Fluid particles.
-    pub fluid: usize,
-    /// Wall particles.
-    pub wall: usize,
-    /// Ghost particles.
-    pub ghost: usize,
-    /// Mass of every particle, kg/m (eq. 17).
-    pub mass: f64,
-}
-
-impl SetupInfo {
-    /// All particles.
-    pub fn total(&self) -> usize {
-        self.fluid + self.wall + self.ghost
-    }
-}
-
 /// The parameters a scene resolves to.
-pub fn params_from_scene(s: &Scene) -> SimParams {
+pub fn params_from_scene<K: Kernel>(s: &Scene) -> SimParams {
+    let support = K::new(s.h()).support();
     let c = s.sound_speed_mps();
     let eos = Tait::new(s.rho0, c, s.gamma);
     let l0 = s.spacing;
@@ -54,7 +35,7 @@ pub fn params_from_scene(s: &Scene) -> SimParams {
         ),
     );
     // Periodic images lie up to a kernel support (and skin) outside the box.
-    let reach = 2.0 * (2.0 * s.h());
+    let reach = 2.0 * support;
     if s.periodic.x {
         domain.0.x = -reach;
         domain.1.x = s.tank.length + reach;
@@ -89,6 +70,7 @@ pub fn params_from_scene(s: &Scene) -> SimParams {
         domain,
         no_slip: if s.no_slip { 1.0 } else { 0.0 },
         background_pressure: s.background_pressure,
+        kernel_support: support,
     }
 }
 
@@ -105,16 +87,15 @@ pub fn lattice_mass<K: Kernel>(rho0: f64, l0: f64, h: f64) -> f64 {
     rho0 / sum
 }
 
-/// Spawns all particles and inserts every resource a run needs, schedules included.
-pub fn build_world(s: &Scene) -> World {
+/// Spawns all particles and inserts every resource a run needs, for kernel `K`; the schedules
+/// and systems come from the plugins (`SphApp`).
+pub fn build_base<K: Kernel>(s: &Scene) -> World {
     let mut world = World::new();
-    let params = params_from_scene(s);
-    let info = spawn_particles(&mut world, s, &params);
+    let params = params_from_scene::<K>(s);
+    let info = spawn_particles(&mut world, s, &params, scene_mass::<K>(s));
     let features = scene_features(s, info.ghost > 0);
+    world.insert_resource(ActiveKernel(Arc::new(K::new(params.h))));
     insert_resources(&mut world, s, params, features, info);
-    // Debug builds check every component stays finite after each set, naming where it broke.
-    #[cfg(debug_assertions)]
-    crate::systems::health::install_finite_checks(&mut world);
     world
 }
 
@@ -134,8 +115,8 @@ pub fn scene_features(s: &Scene, has_ghosts: bool) -> Features {
     }
 }
 
-/// Inserts the resources and schedules for a scene into a world whose particles are spawned
-/// separately (by [`spawn_particles`], or by hand in a test).
+/// Inserts the resources for a scene into a world whose particles are spawned separately (by
+/// [`spawn_particles`], or by hand in a test).
 pub fn insert_resources(
     world: &mut World,
     s: &Scene,
@@ -147,7 +128,7 @@ pub fn insert_resources(
     world.insert_resource(info);
     world.insert_resource(params);
     world.insert_resource(SimClock::default());
-    world.insert_resource(crate::resources::TimeStep {
+    world.insert_resource(crate::ecs::resources::TimeStep {
         dt: s.time_step,
         adaptive: match s.time_stepping {
             crate::scene::TimeStepping::Fixed => None,
@@ -172,30 +153,25 @@ pub fn insert_resources(
         IntegratorChoice::Symplectic => Integrator::Symplectic,
         IntegratorChoice::Verlet(n) => Integrator::Verlet { euler_every: n },
     };
-    let choice = PhysicsChoice {
-        kernel: s.kernel,
+    world.insert_resource(integrator);
+    world.insert_resource(PhysicsChoice {
+        kernel: s.kernel.clone(),
         diffusion: s.density_diffusion,
         viscous: s.viscous_model,
         integrator,
-    };
-    world.insert_resource(crate::plugin::SceneFeatures(
-        s.features.iter().cloned().collect(),
-    ));
-    crate::schedule::install(world, choice);
+    });
+    world.insert_resource(SceneFeatures(s.features.iter().cloned().collect()));
 }
 
 /// The particle mass of eq. (17) for a scene's kernel and spacing.
-pub fn scene_mass(s: &Scene) -> f64 {
-    match s.kernel {
-        KernelChoice::CubicSpline => lattice_mass::<CubicSpline>(s.rho0, s.spacing, s.h()),
-        KernelChoice::WendlandC2 => lattice_mass::<WendlandC2>(s.rho0, s.spacing, s.h()),
-    }
+pub fn scene_mass<K: Kernel>(s: &Scene) -> f64 {
+    lattice_mass::<K>(s.rho0, s.spacing, s.h())
 }
 
 /// Spawns fluid, wall and ghost particles; returns the counts.
-pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams) -> SetupInfo {
+/// `mass` is the particle mass of eq. (17) ([`scene_mass`]).
+pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams, mass: f64) -> SetupInfo {
     let l0 = s.spacing;
-    let mass = scene_mass(s);
     let eos = Tait {
         rho0: s.rho0,
         b: params.tait_b,
@@ -291,7 +267,7 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams) -> Setu
             Boundary::NoWalls => (2.0 * s.h_ratio).ceil() as u32,
             b => b.layers(),
         };
-        let (w, g) = crate::obstacles::spawn_obstacles(
+        let (w, g) = crate::systems::obstacles::spawn_obstacles(
             world,
             &s.obstacles,
             l0,
@@ -308,7 +284,7 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams) -> Setu
         n_ghost += g;
     }
     if !s.gauges.is_empty() || !s.obstacles.is_empty() {
-        world.insert_resource(crate::gauges::GaugeLog {
+        world.insert_resource(crate::systems::gauges::GaugeLog {
             gauges: s.gauges.clone(),
             obstacles: s.obstacles.len(),
             every: s.output_every as u64,

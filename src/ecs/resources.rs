@@ -2,6 +2,9 @@
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
+use std::collections::BTreeSet;
+
+use crate::scene::{Diffusion, KernelChoice, ViscousModel};
 
 /// Physical and numerical parameters, SI units, fixed for a run.
 #[derive(Resource, Clone, Debug)]
@@ -38,6 +41,8 @@ pub struct SimParams {
     pub no_slip: f64,
     /// Added to every EOS pressure, Pa: keeps closed flows (no free surface) out of tension.
     pub background_pressure: f64,
+    /// Support radius of the scene's kernel, m: the cell size of the neighbour grid.
+    pub kernel_support: f64,
 }
 
 impl SimParams {
@@ -46,9 +51,9 @@ impl SimParams {
         t * (-self.gravity.y / self.depth).max(0.0).sqrt()
     }
 
-    /// Kernel support radius 2h, m (the cell size of the neighbour grid).
+    /// Kernel support radius, m (the cell size of the neighbour grid), from the kernel.
     pub fn support(&self) -> f64 {
-        2.0 * self.h
+        self.kernel_support
     }
 }
 
@@ -102,4 +107,87 @@ pub enum Stage {
     Corrector,
     /// The only evaluation of a one-stage scheme (Verlet).
     Full,
+}
+
+/// The force evaluation being computed: which stage, the time of the state it evaluates, and
+/// the step's Δt. Set before each run of the stage schedule, so a user system reads it instead
+/// of working it out from `SimParams::dt` (wrong with adaptive steps).
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct ForceEval {
+    /// The integrator stage.
+    pub stage: Stage,
+    /// Time of the state whose rates are computed, s: tⁿ for the predictor and a one-stage
+    /// scheme, tⁿ + Δt/2 for the symplectic corrector.
+    pub time: f64,
+    /// Δt of the step being taken, s (fixed or adaptive).
+    pub dt: f64,
+    /// The step being taken (completed steps before it).
+    pub step: u64,
+}
+
+/// The time integrator.
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// Symplectic predictor-corrector (two force evaluations per step).
+    #[default]
+    Symplectic,
+    /// Verlet with a forward-Euler step every `euler_every` steps (one evaluation per step).
+    Verlet {
+        /// Steps between Euler steps.
+        euler_every: u32,
+    },
+}
+
+impl Integrator {
+    /// The stages one step evaluates, in order.
+    pub fn stages(self) -> &'static [Stage] {
+        match self {
+            Integrator::Symplectic => &[Stage::Predictor, Stage::Corrector],
+            Integrator::Verlet { .. } => &[Stage::Full],
+        }
+    }
+}
+
+/// The physics choices of the scene that select monomorphised systems.
+#[derive(Resource, Clone, Debug, PartialEq)]
+pub struct PhysicsChoice {
+    /// Smoothing kernel.
+    pub kernel: KernelChoice,
+    /// Density diffusion.
+    pub diffusion: Diffusion,
+    /// Viscous term.
+    pub viscous: ViscousModel,
+    /// Time integrator.
+    pub integrator: Integrator,
+}
+
+/// The optional feature names a scene lists in `features`; run conditions test them.
+#[derive(Resource, Clone, Debug, Default, PartialEq, Eq)]
+pub struct SceneFeatures(pub BTreeSet<String>);
+
+impl SceneFeatures {
+    /// Whether the scene names `feature`.
+    pub fn has(&self, feature: &str) -> bool {
+        self.0.contains(feature)
+    }
+}
+
+/// Particle counts and the particle mass, as built.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct SetupInfo {
+    /// Fluid particles.
+    pub fluid: usize,
+    /// Wall particles.
+    pub wall: usize,
+    /// Ghost particles.
+    pub ghost: usize,
+    /// Mass of every particle, kg/m (eq. 17).
+    pub mass: f64,
+}
+
+impl SetupInfo {
+    /// All particles.
+    pub fn total(&self) -> usize {
+        self.fluid + self.wall + self.ghost
+    }
 }

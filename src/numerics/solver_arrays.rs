@@ -14,8 +14,8 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;
 
-use crate::components::Kind;
-use crate::neighbours::{CellGrid, GridError};
+use crate::ecs::components::Kind;
+use crate::numerics::cell_grid::{CellGrid, GridError};
 
 /// How neighbours are searched.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -2,8 +2,8 @@
 
 use glam::DVec2;
 
-use crate::components::Kind;
-use crate::neighbours::CellGrid;
+use crate::ecs::components::Kind;
+use crate::numerics::cell_grid::CellGrid;
 use crate::output::Snapshot;
 
 /// One row of the time series.

@@ -1,16 +1,24 @@
 //! Smoothing kernels as small types, so the pair loops are monomorphised per kernel.
 
+use bevy_ecs::prelude::*;
 use glam::DVec2;
 use std::f64::consts::PI;
+use std::sync::Arc;
 
-/// A 2D smoothing kernel W(r, h) with compact support.
+use crate::scene::KernelChoice;
+
+/// A 2D smoothing kernel W(r, h) with compact support. The pair loops, the cell size of the
+/// neighbour grid and the particle mass all take the kernel from here, so a kernel of another
+/// support (a quintic spline's 3h) is one type in one file.
 pub trait Kernel: Copy + Send + Sync + 'static {
-    /// Name shown in the plan.
+    /// Name shown in the plan; a scene names a user's kernel by it (`kernel: Named("…")`).
     const NAME: &'static str;
     /// Builds the kernel for smoothing length `h`, m.
     fn new(h: f64) -> Self;
     /// Support radius, m: W = 0 for r ≥ support.
     fn support(&self) -> f64;
+    /// The normalisation σ, 1/m²: W(r) = σ f(r/h) with ∫W dA = 1.
+    fn normalisation(&self) -> f64;
     /// W(r), 1/m².
     fn w(&self, r: f64) -> f64;
     /// (1/r)·dW/dr, finite at r = 0, so that ∇_a W_ab = r_ab · grad_factor(|r_ab|).
@@ -41,6 +49,10 @@ impl Kernel for CubicSpline {
 
     fn support(&self) -> f64 {
         2.0 / self.inv_h
+    }
+
+    fn normalisation(&self) -> f64 {
+        self.sigma
     }
 
     #[inline(always)]
@@ -92,6 +104,10 @@ impl Kernel for WendlandC2 {
         2.0 / self.inv_h
     }
 
+    fn normalisation(&self) -> f64 {
+        self.sigma
+    }
+
     #[inline(always)]
     fn w(&self, r: f64) -> f64 {
         let q = r * self.inv_h;
@@ -112,6 +128,85 @@ impl Kernel for WendlandC2 {
         } else {
             0.0
         }
+    }
+}
+
+/// A kernel behind a pointer, for code off the hot path (gauges, obstacle loads) that must work
+/// with any kernel a program adds without being monomorphised for it.
+pub trait KernelFn: Send + Sync {
+    /// Support radius, m.
+    fn support(&self) -> f64;
+    /// W(r), 1/m².
+    fn w(&self, r: f64) -> f64;
+    /// ∇_a W_ab for r_ab = r_a − r_b.
+    fn grad(&self, rab: DVec2, r: f64) -> DVec2;
+}
+
+impl<K: Kernel> KernelFn for K {
+    fn support(&self) -> f64 {
+        Kernel::support(self)
+    }
+    fn w(&self, r: f64) -> f64 {
+        Kernel::w(self, r)
+    }
+    fn grad(&self, rab: DVec2, r: f64) -> DVec2 {
+        Kernel::grad(self, rab, r)
+    }
+}
+
+/// The scene's kernel for code off the hot path (gauges, obstacle loads).
+#[derive(Resource, Clone)]
+pub struct ActiveKernel(pub Arc<dyn KernelFn>);
+
+/// Something generic over the kernel, run once the scene's kernel type is known.
+pub trait KernelVisitor {
+    /// What the visit returns.
+    type Out;
+    /// Runs with the kernel type `K`.
+    fn visit<K: Kernel>(self) -> Self::Out;
+}
+
+/// A list of kernel types, `(K1, (K2, ()))`, a scene can choose from by name.
+pub trait KernelList: 'static {
+    /// Runs `v` with the kernel named `name`, or gives `v` back if no kernel has that name.
+    fn visit_named<V: KernelVisitor>(name: &str, v: V) -> Result<V::Out, V>;
+    /// The names of the kernels, in order.
+    fn names() -> Vec<&'static str>;
+}
+
+impl KernelList for () {
+    fn visit_named<V: KernelVisitor>(_: &str, v: V) -> Result<V::Out, V> {
+        Err(v)
+    }
+    fn names() -> Vec<&'static str> {
+        Vec::new()
+    }
+}
+
+impl<K: Kernel, R: KernelList> KernelList for (K, R) {
+    fn visit_named<V: KernelVisitor>(name: &str, v: V) -> Result<V::Out, V> {
+        if name == K::NAME {
+            Ok(v.visit::<K>())
+        } else {
+            R::visit_named(name, v)
+        }
+    }
+    fn names() -> Vec<&'static str> {
+        let mut n = vec![K::NAME];
+        n.extend(R::names());
+        n
+    }
+}
+
+/// The kernels every program has.
+pub type BuiltinKernels = (CubicSpline, (WendlandC2, ()));
+
+/// The kernel name a scene's choice stands for.
+pub fn kernel_name(choice: &KernelChoice) -> &str {
+    match choice {
+        KernelChoice::CubicSpline => CubicSpline::NAME,
+        KernelChoice::WendlandC2 => WendlandC2::NAME,
+        KernelChoice::Named(n) => n,
     }
 }
 

@@ -2,14 +2,14 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::components::*;
+use crate::app::sph_app::{AppError, SphApp, WorldFactory};
+use crate::ecs::components::*;
+use crate::ecs::health::{Failure, Health};
+use crate::ecs::plan::Plan;
+use crate::ecs::resources::{Features, Integrator, SceneFeatures, SetupInfo, SimClock, SimParams};
+use crate::ecs::sets::SphStep;
 use crate::output::Snapshot;
-use crate::plugin::{SceneFeatures, SphPlugin};
-use crate::resources::{Features, SimClock, SimParams};
 use crate::scene::Scene;
-use crate::schedule::{Integrator, Plan, SphStep};
-use crate::setup::{SetupInfo, build_world};
-use crate::systems::health::{Failure, Health};
 
 /// The order of kinds in a snapshot.
 const SNAPSHOT_ORDER: [Kind; 3] = [Kind::Fluid, Kind::Wall, Kind::Ghost];
@@ -29,20 +29,20 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Builds the world for a checked scene.
+    /// Builds the world for a checked scene with the built-in physics ([`SphApp::new`]).
+    ///
+    /// # Panics
+    /// If the scene names a kernel the built-in physics does not have (`kernel: Named(..)`):
+    /// build such a scene with [`Simulation::from_app`] and an app that adds the kernel.
     pub fn new(scene: &Scene) -> Self {
-        Simulation {
-            world: build_world(scene),
-        }
+        Self::from_app(&SphApp::new(), scene).unwrap_or_else(|e| panic!("{e}"))
     }
 
-    /// Builds the world for a scene and adds user plugins after the built-in ones.
-    pub fn with_plugins(scene: &Scene, plugins: &[&dyn SphPlugin]) -> Self {
-        let mut world = build_world(scene);
-        for p in plugins {
-            p.build(&mut world);
-        }
-        Simulation { world }
+    /// Builds the world for a scene with an app's plugins, kernels and pair terms.
+    pub fn from_app(app: &dyn WorldFactory, scene: &Scene) -> Result<Self, AppError> {
+        Ok(Simulation {
+            world: app.build_world(scene)?,
+        })
     }
 
     /// Advances one time step; returns the failure if a health check stopped the run.

@@ -7,17 +7,19 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use crate::checkpoint::{Checkpoint, CheckpointError, DriverState, capture, restore};
-
-use crate::components::Kind;
-use crate::diagnostics::{Sample, sample};
+use crate::app::checkpoint::{Checkpoint, CheckpointError, DriverState, capture, restore};
+use crate::app::simulation::Simulation;
+use crate::app::sph_app::WorldFactory;
+use crate::ecs::components::Kind;
+use crate::ecs::health::{Failure, Health};
+use crate::ecs::resources::SimParams;
+use crate::numerics::solver_arrays::SolverArrays;
+use crate::output::diagnostics::{Sample, sample};
 use crate::output::plot::{Series, SeriesStyle, plot_snapshot, plot_xy};
 use crate::output::{Snapshot, csv, vtk};
-use crate::reference;
 use crate::scene::LoadedScene;
-use crate::simulation::Simulation;
-use crate::solver_arrays::SolverArrays;
-use crate::systems::health::{CheckpointEvery, Failure, Health, arrays_snapshot};
+use crate::scene::health::CheckpointEvery;
+use crate::scene::reference;
 
 /// How to run.
 #[derive(Clone, Debug)]
@@ -139,8 +141,12 @@ impl From<CheckpointError> for RunError {
 /// Files a previous run leaves; their presence means results would be overwritten.
 const RESULT_FILES: [&str; 2] = ["timeseries.csv", "particles.pvd"];
 
-/// Runs a loaded scene to its end.
-pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunError> {
+/// Runs a loaded scene to its end with an app's physics.
+pub fn run(
+    app: &dyn WorldFactory,
+    loaded: &LoadedScene,
+    opts: &RunOptions,
+) -> Result<RunSummary, RunError> {
     let scene = &loaded.scene;
     let reference = match &opts.reference {
         Some(p) => Some(reference::read_xy(p).map_err(RunError::Input)?),
@@ -178,11 +184,14 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
         ));
     }
 
+    let world = app
+        .build_world(scene)
+        .map_err(|e| RunError::Input(e.to_string()))?;
     let mut sim = match &resume {
         Some(ck) => Simulation {
-            world: restore(scene, ck)?,
+            world: restore(world, scene, ck, app.particle_state())?,
         },
-        None => Simulation::new(scene),
+        None => Simulation { world },
     };
     if resume.is_some() {
         restore_gauge_rows(&mut sim, &opts.out.join("gauges.csv"));
@@ -262,8 +271,13 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
     let checkpoint_every = opts.checkpoint_every.or(scene.health.checkpoint_every);
     // A scene checkpoints cannot save yet is refused now, not after the run has computed.
     if checkpoint_every.is_some() {
-        capture(&mut sim.world, scene, out.driver_state())
-            .map_err(|e| RunError::Input(e.to_string()))?;
+        capture(
+            &mut sim.world,
+            scene,
+            out.driver_state(),
+            app.particle_state(),
+        )
+        .map_err(|e| RunError::Input(e.to_string()))?;
     }
     let checkpoint_path = opts.out.join(CHECKPOINT_FILE);
     let mut last_checkpoint: Option<PathBuf> = None;
@@ -320,7 +334,12 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<RunSummary, RunErr
             None => false,
         };
         if due || interrupted {
-            match capture(&mut sim.world, scene, out.driver_state()) {
+            match capture(
+                &mut sim.world,
+                scene,
+                out.driver_state(),
+                app.particle_state(),
+            ) {
                 Ok(ck) => {
                     ck.write(&checkpoint_path)?;
                     // The gauge rows are not in the checkpoint: the file holds them for a resume.
@@ -492,7 +511,10 @@ fn remove_previous_results(dir: &Path) -> Vec<PathBuf> {
 /// interrupted run wrote (checkpoints do not carry them), so rewriting the file loses nothing.
 fn restore_gauge_rows(sim: &mut Simulation, path: &Path) {
     let now = sim.clock().time;
-    let Some(mut log) = sim.world.get_resource_mut::<crate::gauges::GaugeLog>() else {
+    let Some(mut log) = sim
+        .world
+        .get_resource_mut::<crate::systems::gauges::GaugeLog>()
+    else {
         return;
     };
     let Ok(text) = std::fs::read_to_string(path) else {
@@ -516,7 +538,7 @@ fn restore_gauge_rows(sim: &mut Simulation, path: &Path) {
 
 /// Writes `gauges.csv` when the scene has gauges or obstacles.
 fn write_gauges(sim: &Simulation, dir: &Path) -> Result<(), RunError> {
-    if let Some(log) = sim.world.get_resource::<crate::gauges::GaugeLog>() {
+    if let Some(log) = sim.world.get_resource::<crate::systems::gauges::GaugeLog>() {
         log.write_csv(&dir.join("gauges.csv"))?;
     }
     Ok(())
@@ -684,4 +706,24 @@ fn plot_bounds(snap: &Snapshot, l0: f64) -> (DVec2, DVec2) {
         return (DVec2::ZERO, DVec2::ONE);
     }
     (lo - DVec2::splat(l0), hi + DVec2::splat(l0))
+}
+
+/// The state held in the solver arrays (after a failed step: the failed state), for a file.
+pub fn arrays_snapshot(arrays: &SolverArrays, params: &SimParams, time: f64) -> Snapshot {
+    let mut snap = Snapshot {
+        time,
+        tn: params.tn(time),
+        ..Default::default()
+    };
+    let mut slots: Vec<usize> = (0..arrays.len()).collect();
+    slots.sort_by_key(|&i| arrays.kind[i].code());
+    for i in slots {
+        snap.kind.push(arrays.kind[i]);
+        snap.position.push(arrays.pos[i]);
+        snap.velocity.push(arrays.vel[i]);
+        snap.density.push(arrays.rho[i]);
+        snap.pressure.push(arrays.p[i]);
+        snap.free_surface.push(arrays.free_surface[i]);
+    }
+    snap
 }

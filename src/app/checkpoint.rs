@@ -15,17 +15,18 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use std::path::Path;
 
-use crate::components::*;
-use crate::diagnostics::Sample;
-use crate::resources::SimClock;
+use crate::app::state::{ParticleState, load_resources, save_resources};
+use crate::ecs::components::*;
+use crate::ecs::health::Health;
+use crate::ecs::resources::{SetupInfo, SimClock};
+use crate::numerics::solver_arrays::SolverArrays;
+use crate::output::diagnostics::Sample;
 use crate::scene::Scene;
-use crate::setup::{SetupInfo, build_world};
-use crate::systems::health::Health;
 
 /// The first bytes of every checkpoint.
 pub const MAGIC: &[u8; 8] = b"SPHECKPT";
 /// The format version written; others are refused.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 
 /// Why a checkpoint could not be written or read.
 #[derive(Debug, thiserror::Error)]
@@ -46,7 +47,7 @@ pub enum CheckpointError {
     WrongScene(String),
     /// The world holds particle state a checkpoint would not save.
     #[error(
-        "cannot checkpoint: particles carry the component {0}, which checkpoints do not save (add it to src/checkpoint.rs)"
+        "cannot checkpoint: particles carry the component {0}, which checkpoints do not save (declare it with SphApp::add_particle_state)"
     )]
     UnknownComponent(String),
     /// The run uses state a checkpoint does not save yet.
@@ -55,22 +56,10 @@ pub enum CheckpointError {
 }
 
 /// One particle as saved.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ParticleRecord {
-    /// Kind.
-    pub kind: Kind,
-    /// Position, m.
-    pub pos: DVec2,
-    /// Velocity, m/s.
-    pub vel: DVec2,
-    /// Density, kg/m³.
-    pub rho: f64,
-    /// Pressure, Pa.
-    pub p: f64,
-    /// Mass, kg/m.
-    pub mass: f64,
-    /// Free-surface flag.
-    pub free_surface: bool,
+    /// Its registered state fields ([`ParticleState`]), each a presence byte and its bytes.
+    pub state: Vec<u8>,
     /// Index (in the saved order) of the wall particle a ghost copies.
     pub ghost_of: Option<u32>,
     /// The particle's slot in the solver arrays (u32::MAX if it had none): the layout the
@@ -104,8 +93,12 @@ pub struct Checkpoint {
     pub info: SetupInfo,
     /// Fluid particles dropped by health checks so far.
     pub dropped: u64,
+    /// The names of the saved particle fields, in order.
+    pub fields: Vec<String>,
     /// Particles in query order.
     pub particles: Vec<ParticleRecord>,
+    /// The resources that carry state between steps ([`save_resources`]).
+    pub resources: Vec<u8>,
     /// The driver's state.
     pub driver: DriverState,
 }
@@ -125,79 +118,48 @@ pub fn fingerprint(scene: &Scene) -> String {
     format!("{s:#?}")
 }
 
-/// Components every particle may carry that checkpoints save; anything else is refused.
-fn known_components(world: &World) -> Vec<Option<bevy_ecs::component::ComponentId>> {
-    vec![
-        world.component_id::<Kind>(),
-        world.component_id::<Position>(),
-        world.component_id::<Velocity>(),
-        world.component_id::<Density>(),
-        world.component_id::<Pressure>(),
-        world.component_id::<Mass>(),
-        world.component_id::<FreeSurface>(),
-        world.component_id::<GhostOf>(),
-    ]
+/// Refuses a world whose particles carry a component the state registry does not save.
+fn check_components(world: &mut World, state: &ParticleState) -> Result<(), CheckpointError> {
+    let Some(kind) = world.component_id::<Kind>() else {
+        return Ok(());
+    };
+    let known = state.component_ids(world);
+    for arch in world.archetypes().iter() {
+        if arch.is_empty() || !arch.contains(kind) {
+            continue;
+        }
+        if let Some(c) = arch.components().iter().find(|c| !known.contains(c)) {
+            let name = world
+                .components()
+                .get_name(*c)
+                .map_or_else(|| format!("{c:?}"), |n| n.to_string());
+            return Err(CheckpointError::UnknownComponent(name));
+        }
+    }
+    Ok(())
 }
 
-/// Captures the state of a world between steps.
+/// Captures the state of a world between steps: every particle's registered fields, the
+/// ghosts' links, the solver layout, the clock and the resources that carry state.
 pub fn capture(
     world: &mut World,
     scene: &Scene,
     driver: DriverState,
+    state: &ParticleState,
 ) -> Result<Checkpoint, CheckpointError> {
-    // The Verlet scheme's previous step and an adaptive step's last acceleration are state too.
-    if world.contains_resource::<crate::systems::integrate::VerletHistory>() {
-        return Err(CheckpointError::Unsupported(
-            "the Verlet integrator's history is not saved yet; use Symplectic".into(),
-        ));
-    }
-    if world
-        .get_resource::<crate::resources::TimeStep>()
-        .is_some_and(|t| t.adaptive.is_some())
-    {
-        return Err(CheckpointError::Unsupported(
-            "adaptive time steps are not saved yet; use time_stepping: Fixed".into(),
-        ));
-    }
-    if let Some(kind) = world.component_id::<Kind>() {
-        let known = known_components(world);
-        for arch in world.archetypes().iter() {
-            if arch.is_empty() || !arch.contains(kind) {
-                continue;
-            }
-            if let Some(c) = arch
-                .components()
-                .iter()
-                .find(|c| !known.contains(&Some(**c)))
-            {
-                let name = world
-                    .components()
-                    .get_name(*c)
-                    .map_or_else(|| format!("{c:?}"), |n| n.to_string());
-                return Err(CheckpointError::UnknownComponent(name));
-            }
-        }
-    }
-    let mut q = world.query::<(
-        Entity,
-        &Kind,
-        &Position,
-        &Velocity,
-        &Density,
-        &Pressure,
-        &Mass,
-        &FreeSurface,
-        Option<&GhostOf>,
-    )>();
-    let rows: Vec<_> = q.iter(world).collect();
-    let index: std::collections::HashMap<Entity, u32> = rows
+    check_components(world, state)?;
+    let order: Vec<Entity> = world
+        .query_filtered::<Entity, With<Kind>>()
+        .iter(world)
+        .collect();
+    let index: std::collections::HashMap<Entity, u32> = order
         .iter()
         .enumerate()
-        .map(|(i, r)| (r.0, i as u32))
+        .map(|(i, e)| (*e, i as u32))
         .collect();
-    let arrays = world.resource::<crate::solver_arrays::SolverArrays>();
-    let mut particles = Vec::with_capacity(rows.len());
-    for (e, k, x, v, rho, p, m, fs, g) in &rows {
+    let arrays = world.resource::<SolverArrays>();
+    let mut particles = Vec::with_capacity(order.len());
+    for e in &order {
         let slot = arrays
             .slot_of
             .get(e.index_u32() as usize)
@@ -205,7 +167,7 @@ pub fn capture(
             .filter(|&s| (s as usize) < arrays.len() && arrays.entity[s as usize] == *e)
             .unwrap_or(u32::MAX);
         let pos_build = arrays.build_position(slot as usize).unwrap_or(DVec2::NAN);
-        let ghost_of = match g {
+        let ghost_of = match world.get::<GhostOf>(*e) {
             Some(g) => Some(*index.get(&g.0).ok_or_else(|| {
                 CheckpointError::UnknownComponent(
                     "GhostOf pointing at an entity that is not a particle".into(),
@@ -213,26 +175,26 @@ pub fn capture(
             })?),
             None => None,
         };
+        let mut bytes = Vec::with_capacity(64);
+        state.save(world, *e, &mut bytes);
         particles.push(ParticleRecord {
-            kind: **k,
-            pos: x.0,
-            vel: v.0,
-            rho: rho.0,
-            p: p.0,
-            mass: m.0,
-            free_surface: fs.0,
+            state: bytes,
             ghost_of,
             slot,
             pos_build,
         });
     }
+    let mut resources = Vec::new();
+    save_resources(world, &order, &mut resources);
     Ok(Checkpoint {
         fingerprint: fingerprint(scene),
         program: env!("CARGO_PKG_VERSION").to_string(),
         clock: *world.resource::<SimClock>(),
         info: *world.resource::<SetupInfo>(),
         dropped: world.resource::<Health>().dropped,
+        fields: state.names().iter().map(|n| n.to_string()).collect(),
         particles,
+        resources,
         driver,
     })
 }
@@ -247,26 +209,15 @@ fn first_difference(a: &str, b: &str) -> String {
     "the scene's structure differs".to_string()
 }
 
-/// Builds the world of `scene` holding the checkpoint's state: the same particles, in the same
-/// iteration order, with the same bits, links and clock.
-pub fn restore(scene: &Scene, ck: &Checkpoint) -> Result<World, CheckpointError> {
-    let fp = fingerprint(scene);
-    if fp != ck.fingerprint {
-        return Err(CheckpointError::WrongScene(format!(
-            "the checkpoint was written for a scene with other physics ({}); only end, snapshots, output_every, name, description, reference_data and health may change on a resume",
-            first_difference(&ck.fingerprint, &fp)
-        )));
-    }
-    // Build the scene's world for its resources and schedules, exactly as a fresh run has them,
-    // then replace its particles.
-    let mut world = build_world(scene);
-    if *world.resource::<SetupInfo>() != ck.info {
-        return Err(CheckpointError::WrongScene(format!(
-            "the scene builds {:?} but the checkpoint was written for {:?}",
-            world.resource::<SetupInfo>(),
-            ck.info
-        )));
-    }
+/// Puts the checkpoint's state into `world`, freshly built for `scene` by the same app: the
+/// same particles, in the same iteration order, with the same bits, links, clock and resources.
+pub fn restore(
+    mut world: World,
+    scene: &Scene,
+    ck: &Checkpoint,
+    state: &ParticleState,
+) -> Result<World, CheckpointError> {
+    check_scene(&mut world, scene, ck, state)?;
     let old: Vec<Entity> = world
         .query_filtered::<Entity, With<Kind>>()
         .iter(&world)
@@ -279,32 +230,23 @@ pub fn restore(scene: &Scene, ck: &Checkpoint) -> Result<World, CheckpointError>
     let ids: Vec<Entity> = (0..ck.particles.len())
         .map(|_| world.spawn_empty().id())
         .collect();
+    let corrupt = |why: String| CheckpointError::Corrupt {
+        path: String::new(),
+        why,
+    };
     for (i, r) in ck.particles.iter().enumerate() {
-        let base = (
-            r.kind,
-            Position(r.pos),
-            Velocity(r.vel),
-            Density(r.rho),
-            Pressure(r.p),
-            Mass(r.mass),
-            FreeSurface(r.free_surface),
-        );
         let mut e = world.entity_mut(ids[i]);
-        match r.ghost_of {
-            Some(w) => {
-                let target = *ids
-                    .get(w as usize)
-                    .ok_or_else(|| CheckpointError::Corrupt {
-                        path: String::new(),
-                        why: format!("ghost {i} links to particle {w} of {}", ids.len()),
-                    })?;
-                e.insert((base, GhostOf(target)));
-            }
-            None => {
-                e.insert(base);
-            }
+        state
+            .load(&mut e, &r.state)
+            .map_err(|why| corrupt(format!("particle {i}: {why}")))?;
+        if let Some(w) = r.ghost_of {
+            let target = *ids.get(w as usize).ok_or_else(|| {
+                corrupt(format!("ghost {i} links to particle {w} of {}", ids.len()))
+            })?;
+            e.insert(GhostOf(target));
         }
     }
+    load_resources(&mut world, &ids, &ck.resources).map_err(corrupt)?;
     let layout: Vec<(u32, DVec2)> = ck.particles.iter().map(|r| (r.slot, r.pos_build)).collect();
     restore_layout(&mut world, &layout, &ids)?;
     *world.resource_mut::<SimClock>() = ck.clock;
@@ -312,6 +254,38 @@ pub fn restore(scene: &Scene, ck: &Checkpoint) -> Result<World, CheckpointError>
     health.dropped = ck.dropped;
     health.last_good = ck.clock;
     Ok(world)
+}
+
+/// Refuses a checkpoint of other physics, other particle counts or other saved fields.
+fn check_scene(
+    world: &mut World,
+    scene: &Scene,
+    ck: &Checkpoint,
+    state: &ParticleState,
+) -> Result<(), CheckpointError> {
+    let fp = fingerprint(scene);
+    if fp != ck.fingerprint {
+        return Err(CheckpointError::WrongScene(format!(
+            "the checkpoint was written for a scene with other physics ({}); only end, snapshots, output_every, name, description, reference_data and health may change on a resume",
+            first_difference(&ck.fingerprint, &fp)
+        )));
+    }
+    if *world.resource::<SetupInfo>() != ck.info {
+        return Err(CheckpointError::WrongScene(format!(
+            "the scene builds {:?} but the checkpoint was written for {:?}",
+            world.resource::<SetupInfo>(),
+            ck.info
+        )));
+    }
+    let names = state.names();
+    if names != ck.fields {
+        return Err(CheckpointError::WrongScene(format!(
+            "the checkpoint saved the particle fields [{}], this program has [{}]",
+            ck.fields.join(", "),
+            names.join(", ")
+        )));
+    }
+    Ok(())
 }
 
 /// Puts the solver arrays back in the saved slot order, with neighbour lists rebuilt from the
@@ -436,8 +410,8 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// Bytes of one saved particle.
-const PARTICLE_BYTES: usize = 1 + 16 + 16 + 8 + 8 + 8 + 1 + 4 + 4 + 16;
+/// Bytes of one saved particle, at least (links, slot, build position, state length).
+const PARTICLE_BYTES: usize = 4 + 4 + 16 + 8;
 /// Bytes of one saved time-series row.
 const SAMPLE_BYTES: usize = 9 * 8;
 
@@ -458,19 +432,20 @@ impl Checkpoint {
         w.u64(self.info.ghost as u64);
         w.f64(self.info.mass);
         w.u64(self.dropped);
+        w.u64(self.fields.len() as u64);
+        for f in &self.fields {
+            w.str(f);
+        }
         w.u64(self.particles.len() as u64);
         for p in &self.particles {
-            w.u8(p.kind.code());
-            w.vec2(p.pos);
-            w.vec2(p.vel);
-            w.f64(p.rho);
-            w.f64(p.p);
-            w.f64(p.mass);
-            w.u8(p.free_surface as u8);
             w.u32(p.ghost_of.unwrap_or(u32::MAX));
             w.u32(p.slot);
             w.vec2(p.pos_build);
+            w.u64(p.state.len() as u64);
+            w.0.extend_from_slice(&p.state);
         }
+        w.u64(self.resources.len() as u64);
+        w.0.extend_from_slice(&self.resources);
         let d = &self.driver;
         w.u64(d.samples.len() as u64);
         for s in &d.samples {
@@ -553,21 +528,13 @@ impl Checkpoint {
             mass: r.f64()?,
         };
         let dropped = r.u64()?;
+        let nfields = r.count(8)?;
+        let fields = (0..nfields)
+            .map(|_| r.str())
+            .collect::<Result<Vec<_>, _>>()?;
         let n = r.count(PARTICLE_BYTES)?;
         let mut particles = Vec::with_capacity(n);
         for i in 0..n {
-            let kind = match r.u8()? {
-                0 => Kind::Fluid,
-                1 => Kind::Wall,
-                2 => Kind::Ghost,
-                k => return Err(format!("particle {i} has the unknown kind {k}")),
-            };
-            let pos = r.vec2()?;
-            let vel = r.vec2()?;
-            let rho = r.f64()?;
-            let p = r.f64()?;
-            let mass = r.f64()?;
-            let free_surface = r.u8()? != 0;
             let g = r.u32()?;
             let ghost_of = if g == u32::MAX {
                 None
@@ -578,19 +545,17 @@ impl Checkpoint {
             };
             let slot = r.u32()?;
             let pos_build = r.vec2()?;
+            let len = r.count(1)?;
+            let state = r.take(len)?.to_vec();
             particles.push(ParticleRecord {
-                kind,
-                pos,
-                vel,
-                rho,
-                p,
-                mass,
-                free_surface,
+                state,
                 ghost_of,
                 slot,
                 pos_build,
             });
         }
+        let len = r.count(1)?;
+        let resources = r.take(len)?.to_vec();
         let ns = r.count(SAMPLE_BYTES)?;
         let mut samples = Vec::with_capacity(ns);
         for _ in 0..ns {
@@ -629,7 +594,9 @@ impl Checkpoint {
             clock,
             info,
             dropped,
+            fields,
             particles,
+            resources,
             driver: DriverState {
                 samples,
                 series,

@@ -1,0 +1,233 @@
+//! `SphApp`: the builder a program's `main` calls. It resolves the scene's kernel to a type,
+//! builds the world with the built-in plugin group and the program's own plugins, kernels and
+//! pair terms, and (through `run_cli`, in the CLI layer) gives them the whole program: scene
+//! loading with `--set`, `--plan`, every output, health checks, checkpoints, Ctrl-C.
+//!
+//! ```no_run
+//! use sph_ecs::app::sph_app::SphApp;
+//! std::process::exit(SphApp::new().run_cli());
+//! ```
+
+use bevy_ecs::prelude::*;
+use std::marker::PhantomData;
+use std::sync::Arc;
+
+use crate::app::install::create_schedules;
+use crate::app::setup::build_base;
+use crate::app::simulation::Simulation;
+use crate::app::state::{ParticleState, StateField};
+use crate::numerics::kernels::{BuiltinKernels, Kernel, KernelList, KernelVisitor, kernel_name};
+use crate::numerics::pair_term::PairTerm;
+use crate::plugins::api::{BuildingPlugin, SphPlugin};
+use crate::plugins::group::{PluginGroup, builtin_plugins};
+use crate::scene::Scene;
+
+/// Why a world could not be built for a scene.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AppError {
+    /// The scene names a kernel this program does not have.
+    #[error("the scene's kernel `{name}` is not one this program has (it has: {known})")]
+    UnknownKernel {
+        /// The name asked for.
+        name: String,
+        /// The names the program has, comma-separated.
+        known: String,
+    },
+    /// A plugin to leave out or replace is not in the built-in group.
+    #[error("no built-in plugin is named `{0}` (they are: {1})")]
+    UnknownPlugin(String, String),
+}
+
+/// Builds a simulation's world from a scene: what the driver and checkpoints need of an app.
+pub trait WorldFactory: Send + Sync {
+    /// The world of `scene`, particles, resources, schedules and systems.
+    fn build_world(&self, scene: &Scene) -> Result<World, AppError>;
+    /// The per-particle state checkpoints save.
+    fn particle_state(&self) -> &ParticleState;
+}
+
+/// A change to the built-in plugin group.
+enum GroupEdit {
+    Disable(&'static str),
+    Replace(&'static str, Arc<dyn SphPlugin>),
+}
+
+/// A shared plugin, so one app can build many worlds (a run, a resumed run, a test).
+struct Shared(Arc<dyn SphPlugin>);
+
+impl SphPlugin for Shared {
+    fn name(&self) -> &'static str {
+        self.0.name()
+    }
+    fn build(&self, world: &mut World) {
+        self.0.build(world)
+    }
+}
+
+/// The application builder: built-in physics, plus a program's kernels `Ks`, pair terms `X`
+/// and plugins.
+pub struct SphApp<Ks: KernelList = BuiltinKernels, X: PairTerm = ()> {
+    extra: X,
+    plugins: Vec<Arc<dyn SphPlugin>>,
+    edits: Vec<GroupEdit>,
+    state: ParticleState,
+    kernels: PhantomData<fn() -> Ks>,
+}
+
+impl Default for SphApp {
+    fn default() -> Self {
+        SphApp::new()
+    }
+}
+
+impl SphApp {
+    /// The built-in physics and kernels, no additions.
+    pub fn new() -> Self {
+        SphApp {
+            extra: (),
+            plugins: Vec::new(),
+            edits: Vec::new(),
+            state: ParticleState::builtin(),
+            kernels: PhantomData,
+        }
+    }
+}
+
+impl<Ks: KernelList, X: PairTerm> SphApp<Ks, X> {
+    /// Adds plugins, built after the built-in ones in the order given.
+    pub fn add_plugins(mut self, plugins: impl IntoPlugins) -> Self {
+        plugins.into_plugins(&mut self.plugins);
+        self
+    }
+
+    /// Leaves the built-in plugin `name` out (e.g. `"free surface"`).
+    pub fn disable_plugin(mut self, name: &'static str) -> Self {
+        self.edits.push(GroupEdit::Disable(name));
+        self
+    }
+
+    /// Puts `plugin` in the place of the built-in plugin `name`.
+    pub fn replace_plugin(mut self, name: &'static str, plugin: impl SphPlugin + 'static) -> Self {
+        self.edits.push(GroupEdit::Replace(name, Arc::new(plugin)));
+        self
+    }
+
+    /// Adds a kernel a scene can name with `kernel: Named("<K::NAME>")`.
+    pub fn add_kernel<K: Kernel>(self) -> SphApp<(K, Ks), X> {
+        SphApp {
+            extra: self.extra,
+            plugins: self.plugins,
+            edits: self.edits,
+            state: self.state,
+            kernels: PhantomData,
+        }
+    }
+
+    /// Adds a pair term to the interaction loop, after the built-in terms and earlier additions.
+    pub fn add_pair_term<T: PairTerm>(self, term: T) -> SphApp<Ks, (X, T)> {
+        SphApp {
+            extra: (self.extra, term),
+            plugins: self.plugins,
+            edits: self.edits,
+            state: self.state,
+            kernels: PhantomData,
+        }
+    }
+
+    /// Declares a per-particle component of the program's own: gathered, checkpointed and
+    /// restored with the built-in state.
+    pub fn add_particle_state<C: StateField + Copy + Default>(mut self) -> Self {
+        self.state.add::<C>();
+        self
+    }
+
+    /// A ready-to-step simulation of `scene`.
+    pub fn simulation(&self, scene: &Scene) -> Result<Simulation, AppError> {
+        Ok(Simulation {
+            world: self.build_world(scene)?,
+        })
+    }
+
+    /// The built-in group with this app's edits applied.
+    fn group<K: Kernel>(&self) -> Result<PluginGroup, AppError> {
+        let mut group = builtin_plugins::<K, X>(self.extra.clone());
+        let names = || group_names::<K, X>(&self.extra);
+        for e in &self.edits {
+            match e {
+                GroupEdit::Disable(n) => {
+                    if !group.disable(n) {
+                        return Err(AppError::UnknownPlugin(n.to_string(), names()));
+                    }
+                }
+                GroupEdit::Replace(n, p) => {
+                    if group.replace(n, Box::new(Shared(p.clone()))).is_err() {
+                        return Err(AppError::UnknownPlugin(n.to_string(), names()));
+                    }
+                }
+            }
+        }
+        Ok(group)
+    }
+}
+
+fn group_names<K: Kernel, X: PairTerm>(extra: &X) -> String {
+    builtin_plugins::<K, X>(extra.clone()).names().join(", ")
+}
+
+/// Builds the world once the kernel type is known.
+struct Build<'a, Ks: KernelList, X: PairTerm> {
+    app: &'a SphApp<Ks, X>,
+    scene: &'a Scene,
+}
+
+impl<Ks: KernelList, X: PairTerm> KernelVisitor for Build<'_, Ks, X> {
+    type Out = Result<World, AppError>;
+    fn visit<K: Kernel>(self) -> Self::Out {
+        let group = self.app.group::<K>()?;
+        let mut world = build_base::<K>(self.scene);
+        create_schedules(&mut world);
+        let user = self.app.plugins.iter().map(|p| p.as_ref());
+        for p in group.plugins.iter().map(|p| p.as_ref()).chain(user) {
+            world.insert_resource(BuildingPlugin(p.name()));
+            p.build(&mut world);
+        }
+        world.insert_resource(BuildingPlugin("particle state"));
+        self.app.state.install(&mut world);
+        world.remove_resource::<BuildingPlugin>();
+        Ok(world)
+    }
+}
+
+impl<Ks: KernelList, X: PairTerm> WorldFactory for SphApp<Ks, X> {
+    fn build_world(&self, scene: &Scene) -> Result<World, AppError> {
+        let name = kernel_name(&scene.kernel);
+        Ks::visit_named(name, Build { app: self, scene }).unwrap_or_else(|_| {
+            Err(AppError::UnknownKernel {
+                name: name.to_string(),
+                known: Ks::names().join(", "),
+            })
+        })
+    }
+
+    fn particle_state(&self) -> &ParticleState {
+        &self.state
+    }
+}
+
+/// One plugin or several, for [`SphApp::add_plugins`].
+pub trait IntoPlugins {
+    /// Appends the plugins to `out`.
+    fn into_plugins(self, out: &mut Vec<Arc<dyn SphPlugin>>);
+}
+
+impl<P: SphPlugin + 'static> IntoPlugins for P {
+    fn into_plugins(self, out: &mut Vec<Arc<dyn SphPlugin>>) {
+        out.push(Arc::new(self));
+    }
+}
+
+impl IntoPlugins for PluginGroup {
+    fn into_plugins(self, out: &mut Vec<Arc<dyn SphPlugin>>) {
+        out.extend(self.plugins.into_iter().map(Arc::from));
+    }
+}

@@ -1,0 +1,201 @@
+//! Run conditions and the schedule plan: when each registered system runs, and the printable
+//! list of every system in execution order with the reason any is skipped. The plan is filled
+//! by the plugin API's one registration call, never by hand.
+
+use bevy_ecs::prelude::*;
+use std::fmt::Write as _;
+
+use crate::ecs::health::Health;
+use crate::ecs::resources::{Features, Integrator, SceneFeatures};
+use crate::ecs::sets::{STAGE_SETS, STEP_SETS, Slot, StepSystems};
+
+/// When a system runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunWhen {
+    /// Every time.
+    Always,
+    /// While no health check has failed (the step's remaining systems stop on a failure).
+    Healthy,
+    /// The scene has ghost particles.
+    Ghosts,
+    /// The walls are Adami et al. (2012) walls.
+    AdamiWalls,
+    /// A viscous term is on.
+    Viscous,
+    /// No viscous term is on.
+    Inviscid,
+    /// A density-diffusion term is on.
+    Diffusion,
+    /// No density-diffusion term is on.
+    NoDiffusion,
+    /// The free-surface threshold is on.
+    FreeSurface,
+    /// The time step is adaptive.
+    AdaptiveDt,
+    /// Walls are no-slip.
+    NoSlip,
+    /// Density diffusion and a viscous term are on or off exactly as given.
+    Pairs {
+        /// A density-diffusion term is on.
+        diffusion: bool,
+        /// A viscous term is on.
+        viscous: bool,
+    },
+    /// The scene names this optional feature in its `features` list.
+    Feature(&'static str),
+}
+
+impl RunWhen {
+    /// Whether the condition holds for these features (`Healthy` counts as holding: the plan
+    /// describes a run that has not failed).
+    pub fn holds(self, f: &Features, named: &SceneFeatures) -> bool {
+        match self {
+            RunWhen::Always | RunWhen::Healthy => true,
+            RunWhen::Ghosts => f.ghosts,
+            RunWhen::AdamiWalls => f.adami_walls,
+            RunWhen::Viscous => f.viscosity,
+            RunWhen::Inviscid => !f.viscosity,
+            RunWhen::Diffusion => f.diffusion,
+            RunWhen::NoDiffusion => !f.diffusion,
+            RunWhen::FreeSurface => f.free_surface,
+            RunWhen::AdaptiveDt => f.adaptive_dt,
+            RunWhen::NoSlip => f.no_slip,
+            RunWhen::Pairs { diffusion, viscous } => {
+                f.diffusion == diffusion && f.viscosity == viscous
+            }
+            RunWhen::Feature(name) => named.has(name),
+        }
+    }
+
+    /// Why a system with this condition does not run.
+    pub fn skip_reason(self) -> &'static str {
+        match self {
+            RunWhen::Always => "",
+            RunWhen::Healthy => "a health check failed",
+            RunWhen::Ghosts => {
+                "the scene has no ghost particles (no walls, or walls without GhostRows)"
+            }
+            RunWhen::AdamiWalls => "the walls are not Adami walls",
+            RunWhen::Viscous => "no viscous term (μ = 0, or α = 0)",
+            RunWhen::Inviscid => "the viscous variant runs instead",
+            RunWhen::Diffusion => "no density diffusion",
+            RunWhen::NoDiffusion => "the δ-SPH variant runs instead",
+            RunWhen::FreeSurface => "free_surface: Off",
+            RunWhen::AdaptiveDt => "time_stepping: Fixed",
+            RunWhen::NoSlip => "slip walls (no_slip: false)",
+            RunWhen::Pairs { diffusion, viscous } => match (diffusion, viscous) {
+                (false, false) => "the scene has density diffusion or a viscous term",
+                (false, true) => "the scene has density diffusion, or no viscous term",
+                (true, false) => "the scene has a viscous term, or no density diffusion",
+                (true, true) => "no density diffusion, or no viscous term (μ = 0, or α = 0)",
+            },
+            RunWhen::Feature(_) => "the feature is not in the scene's `features` list",
+        }
+    }
+
+    /// The run condition that tests this.
+    pub fn condition(
+        self,
+    ) -> impl FnMut(Res<Features>, Res<SceneFeatures>, Option<Res<Health>>) -> bool + Clone {
+        move |f: Res<Features>, n: Res<SceneFeatures>, h: Option<Res<Health>>| match self {
+            RunWhen::Healthy => h.is_none_or(|h| h.failure.is_none()),
+            _ => self.holds(&f, &n),
+        }
+    }
+}
+
+/// One registered system.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanEntry {
+    /// The set it runs in.
+    pub slot: Slot,
+    /// Its short name (the function's name, with type parameters).
+    pub system: String,
+    /// What it does, briefly (may be empty).
+    pub note: String,
+    /// Its run condition.
+    pub when: RunWhen,
+    /// The plugin that registered it.
+    pub plugin: &'static str,
+    /// Its [`Registered`](crate::ecs::sets::Registered) set.
+    pub id: u32,
+}
+
+/// Every registered system of both schedules, in execution order within each set.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct Plan {
+    /// Entries, grouped by slot in execution order.
+    pub entries: Vec<PlanEntry>,
+}
+
+impl Plan {
+    /// The entries of one slot, in execution order.
+    pub fn in_slot(&self, slot: Slot) -> impl Iterator<Item = &PlanEntry> {
+        self.entries.iter().filter(move |e| e.slot == slot)
+    }
+
+    /// The systems that run for these features, in order.
+    pub fn running(&self, f: &Features, n: &SceneFeatures) -> Vec<&PlanEntry> {
+        self.entries.iter().filter(|e| e.when.holds(f, n)).collect()
+    }
+
+    /// A readable plan: every set in order, each system, and for each skipped one why.
+    pub fn render(&self, f: &Features, n: &SceneFeatures, integrator: Integrator) -> String {
+        let mut s = String::new();
+        let stages: Vec<String> = integrator
+            .stages()
+            .iter()
+            .map(|s| format!("{s:?}").to_lowercase())
+            .collect();
+        let _ = writeln!(s, "SphStep, once per time step:");
+        for (i, set) in STEP_SETS.iter().enumerate() {
+            let _ = writeln!(s, "  {}. {set:?}", i + 1);
+            self.render_slot(&mut s, Slot::Step(*set), (f, n), "       ");
+            if *set == StepSystems::Stages {
+                let _ = writeln!(
+                    s,
+                    "       SphStage × {} ({}):",
+                    stages.len(),
+                    stages.join(", ")
+                );
+                for (j, ss) in STAGE_SETS.iter().enumerate() {
+                    let _ = writeln!(s, "       {}.{}. {ss:?}", i + 1, j + 1);
+                    self.render_slot(&mut s, Slot::Stage(*ss), (f, n), "            ");
+                }
+            }
+        }
+        s
+    }
+
+    fn render_slot(
+        &self,
+        s: &mut String,
+        slot: Slot,
+        f: (&Features, &SceneFeatures),
+        indent: &str,
+    ) {
+        let mut any = false;
+        for e in self.in_slot(slot) {
+            any = true;
+            let note = if e.note.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", e.note)
+            };
+            if e.when.holds(f.0, f.1) {
+                let _ = writeln!(s, "{indent}runs     {}{note}  [{}]", e.system, e.plugin);
+            } else {
+                let _ = writeln!(
+                    s,
+                    "{indent}skipped  {}: {}  [{}]",
+                    e.system,
+                    e.when.skip_reason(),
+                    e.plugin
+                );
+            }
+        }
+        if !any {
+            let _ = writeln!(s, "{indent}(empty: for user systems)");
+        }
+    }
+}

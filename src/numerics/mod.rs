@@ -1,0 +1,10 @@
+//! Layer 3: the numerics. Kernels, the equation of state, the cell grid and the solver-owned
+//! arrays, as plain Rust with no schedule in sight.
+
+pub mod cell_grid;
+pub mod diffusion;
+pub mod eos;
+pub mod kernels;
+pub mod pair_term;
+pub mod solver_arrays;
+pub mod viscosity;

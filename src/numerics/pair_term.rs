@@ -1,0 +1,87 @@
+//! Per-pair terms: contributions of neighbour b to dρ_a/dt and du_a/dt, summed in the one-pass
+//! interaction loop. A term is a type; the loop is generic over a tuple of them, so every term
+//! is inlined into the loop (no dynamic dispatch per pair) and a user's new force or density
+//! diffusion is one type implementing [`PairTerm`].
+//!
+//! The loop itself adds the continuity term m_b u_ab·∇W to dρ/dt and the pressure term
+//! −m_b (p_a/ρ_a² + p_b/ρ_b²) ∇W to du/dt, then each term in order. Terms act on fluid
+//! particles a; b is any neighbour (fluid, wall or ghost: `fluid_b` tells).
+
+use glam::DVec2;
+
+use crate::numerics::solver_arrays::SolverArrays;
+
+/// One neighbour pair (a, b) as the interaction loop sees it.
+#[derive(Clone, Copy)]
+pub struct Pair<'a> {
+    /// All particle arrays (by slot), for terms that need more than the fields below.
+    pub arrays: &'a SolverArrays,
+    /// Slot of the particle whose rates are summed (always fluid).
+    pub a: usize,
+    /// Slot of the neighbour.
+    pub b: usize,
+    /// r_a − r_b, m.
+    pub rab: DVec2,
+    /// |r_ab|, m.
+    pub r: f64,
+    /// ∇_a W_ab, 1/m³.
+    pub grad: DVec2,
+    /// ρ_a, kg/m³.
+    pub rho_a: f64,
+    /// ρ_b, kg/m³.
+    pub rho_b: f64,
+    /// m_b, kg/m.
+    pub m_b: f64,
+    /// V_b = m_b/ρ_b, m².
+    pub vol_b: f64,
+    /// y of a, m.
+    pub y_a: f64,
+    /// y of b, m.
+    pub y_b: f64,
+    /// u_a − u_b for viscous terms, m/s: a no-slip wall's extrapolated ghost velocity included.
+    pub uab: DVec2,
+    /// 1 where b exerts shear on a (a fluid neighbour, or any neighbour at no-slip walls), else 0.
+    pub shear: f64,
+    /// 1 for a fluid neighbour, 0 for a wall or ghost particle.
+    pub fluid_b: f64,
+}
+
+/// A contribution of each neighbour pair to dρ_a/dt and du_a/dt.
+pub trait PairTerm: Clone + Send + Sync + 'static {
+    /// Adds the term of pair `p` to `drho` (kg/m³/s) and `acc` (m/s²). The sums run in slot
+    /// order, term after term, so results are bit-identical across thread counts.
+    fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2);
+    /// The names of the terms, for the plan.
+    fn names(&self, out: &mut Vec<&'static str>);
+}
+
+/// No term.
+impl PairTerm for () {
+    #[inline(always)]
+    fn add(&self, _: &Pair, _: &mut f64, _: &mut DVec2) {}
+    fn names(&self, _: &mut Vec<&'static str>) {}
+}
+
+/// Two terms, the first added first.
+impl<A: PairTerm, B: PairTerm> PairTerm for (A, B) {
+    #[inline(always)]
+    fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2) {
+        self.0.add(p, drho, acc);
+        self.1.add(p, drho, acc);
+    }
+    fn names(&self, out: &mut Vec<&'static str>) {
+        self.0.names(out);
+        self.1.names(out);
+    }
+}
+
+/// The names of a term list joined for the plan ("pressure only" when empty).
+pub fn term_names<T: PairTerm>(t: &T) -> String {
+    let mut n = Vec::new();
+    t.names(&mut n);
+    if n.is_empty() {
+        "no extra terms".to_string()
+    } else {
+        n.join(" + ")
+    }
+}

@@ -1,0 +1,78 @@
+//! The momentum set: the one-pass interaction loop (dρ/dt and du/dt), monomorphised for the
+//! scene's kernel, its δ-SPH diffusion and viscous terms and a program's own pair terms.
+
+use bevy_ecs::prelude::*;
+use std::marker::PhantomData;
+
+use crate::ecs::plan::RunWhen;
+use crate::ecs::resources::{Features, PhysicsChoice, SimParams};
+use crate::ecs::sets::StageSystems;
+use crate::numerics::diffusion::{DiffusionTerm as _, Fourtakas, MolteniColagrossi};
+use crate::numerics::kernels::Kernel;
+use crate::numerics::pair_term::{PairTerm, term_names};
+use crate::numerics::viscosity::{Artificial, Morris, PaperLaminar, ViscousTerm as _};
+use crate::plugins::api::{SphPlugin, add_system};
+use crate::scene::{Diffusion, ViscousModel};
+use crate::systems::interactions::{PairTerms, interactions};
+
+/// The pair pass with kernel `K`, the scene's built-in terms, then the extra terms `X`.
+pub struct MomentumPlugin<K: Kernel, X: PairTerm> {
+    extra: X,
+    kernel: PhantomData<K>,
+}
+
+impl<K: Kernel, X: PairTerm> MomentumPlugin<K, X> {
+    /// The pair pass with `extra` added after the built-in terms.
+    pub fn new(extra: X) -> Self {
+        MomentumPlugin {
+            extra,
+            kernel: PhantomData,
+        }
+    }
+
+    /// Registers the pass with the diffusion term `D` (or none) chosen.
+    fn with_diffusion<D: PairTerm>(&self, world: &mut World, d: D) {
+        let (choice, features, params) = resolved(world);
+        let on = features.viscosity;
+        match choice.viscous {
+            _ if !on => self.register(world, (d, ())),
+            ViscousModel::Laminar => self.register(world, (d, PaperLaminar::new(&params))),
+            ViscousModel::Morris => self.register(world, (d, Morris::new(&params))),
+            ViscousModel::Artificial(_) => self.register(world, (d, Artificial::new(&params))),
+        }
+    }
+
+    fn register<B: PairTerm>(&self, world: &mut World, builtin: B) {
+        let terms = (builtin, self.extra.clone());
+        let note = format!("continuity + pressure + {}", term_names(&terms));
+        world.insert_resource(PairTerms(terms));
+        let sys = interactions::<K, (B, X)>;
+        add_system(world, StageSystems::Momentum, sys, RunWhen::Always, note);
+    }
+}
+
+/// The scene's choices, its features and its parameters.
+fn resolved(world: &World) -> (PhysicsChoice, Features, SimParams) {
+    (
+        world.resource::<PhysicsChoice>().clone(),
+        *world.resource::<Features>(),
+        world.resource::<SimParams>().clone(),
+    )
+}
+
+impl<K: Kernel, X: PairTerm> SphPlugin for MomentumPlugin<K, X> {
+    fn name(&self) -> &'static str {
+        "momentum"
+    }
+    fn build(&self, world: &mut World) {
+        let (choice, features, params) = resolved(world);
+        match choice.diffusion {
+            _ if !features.diffusion => self.with_diffusion(world, ()),
+            Diffusion::Off => self.with_diffusion(world, ()),
+            Diffusion::MolteniColagrossi(_) => {
+                self.with_diffusion(world, MolteniColagrossi::new(&params))
+            }
+            Diffusion::Fourtakas(_) => self.with_diffusion(world, Fourtakas::new(&params)),
+        }
+    }
+}
