@@ -1,16 +1,19 @@
 //! A user's custom force as a plugin: the tank is shaken sideways, a_x(t) = A sin(ωt), which in
 //! the tank's frame is a body force on the fluid (a sloshing case). The system runs at solver
-//! level, after the momentum stage, on the cell-sorted arrays, and only when the scene lists
-//! the feature "shaking".
+//! level, in the `Forces` set after the pair pass, on the cell-sorted arrays, and only when the
+//! scene lists the feature "shaking". `main` is the whole `sph-ecs` program with the plugin.
 //!
-//! Run: `cargo run --release --example custom_force`; test: `cargo test --release --example custom_force`.
+//! Run: `cargo run --release --example custom_force -- scenes/dambreak.ron --set 'features=["shaking"]'`
+//! (with no arguments it runs a shaken dam break into out/shaking/);
+//! test: `cargo test --release --example custom_force`.
 
 use bevy_ecs::prelude::*;
-use sph_ecs::app::schedule::{RunWhen, StageSystems};
-use sph_ecs::app::simulation::Simulation;
-use sph_ecs::ecs::resources::{SimClock, SimParams, Stage};
+use sph_ecs::app::sph_app::SphApp;
+use sph_ecs::ecs::plan::RunWhen;
+use sph_ecs::ecs::resources::ForceEval;
+use sph_ecs::ecs::sets::StageSystems;
 use sph_ecs::numerics::solver_arrays::SolverArrays;
-use sph_ecs::plugins::api::{SphPlugin, add_stage_systems, feature, plan};
+use sph_ecs::plugins::api::{SphPlugin, add_system};
 
 /// Sideways shaking of the tank: amplitude (m/s²) and angular frequency (rad/s).
 #[derive(Resource, Clone, Copy, Debug)]
@@ -21,22 +24,10 @@ pub struct Shaking {
     pub omega: f64,
 }
 
-/// Adds −a_tank(t) to every fluid particle's acceleration (the frame is the tank's).
-pub fn shake(
-    mut arrays: ResMut<SolverArrays>,
-    s: Res<Shaking>,
-    clock: Res<SimClock>,
-    stage: Res<Stage>,
-    p: Res<SimParams>,
-) {
-    // The corrector evaluates forces at mid-step.
-    let t = clock.time
-        + if *stage == Stage::Corrector {
-            0.5 * p.dt
-        } else {
-            0.0
-        };
-    let ax = -s.amplitude * (s.omega * t).sin();
+/// Adds −a_tank(t) to every fluid particle's acceleration (the frame is the tank's), at the
+/// time of the force evaluation being computed (mid-step for the symplectic corrector).
+pub fn shake(mut arrays: ResMut<SolverArrays>, s: Res<Shaking>, eval: Res<ForceEval>) {
+    let ax = -s.amplitude * (s.omega * eval.time).sin();
     let a = &mut *arrays;
     for i in 0..a.len() {
         a.acc[i].x += ax * a.fluid_mask[i];
@@ -52,55 +43,39 @@ impl SphPlugin for ShakingPlugin {
     }
     fn build(&self, world: &mut World) {
         world.insert_resource(self.0);
-        add_stage_systems(
-            world,
-            shake
-                .after(StageSystems::Momentum)
-                .before(StageSystems::Integrate)
-                .run_if(feature("shaking")),
-        );
-        plan(world).push(
-            "stage",
-            StageSystems::Momentum,
-            "shake (user: sideways tank acceleration)",
-            RunWhen::Feature("shaking"),
-        );
+        let when = RunWhen::Feature("shaking");
+        let note = "user: sideways tank acceleration";
+        add_system(world, StageSystems::Forces, shake, when, note);
     }
 }
 
-fn main() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/dambreak.ron");
-    let sets: Vec<String> = [
-        "column.width=0.5",
-        "end=Seconds(0.5)",
-        "features=[\"shaking\"]",
-        "gauges=[]",
-    ]
-    .map(String::from)
-    .into();
-    let scene = sph_ecs::scene::load(path.as_ref(), &sets).unwrap_or_else(|e| panic!("{e}"));
-    let plugin = ShakingPlugin(Shaking {
+/// The app: the built-in physics and the shaking.
+pub fn app() -> SphApp {
+    SphApp::new().add_plugins(ShakingPlugin(Shaking {
         amplitude: 1.0,
         omega: 2.0 * std::f64::consts::PI * 1.5,
-    });
-    let mut sim = Simulation::with_plugins(&scene.scene, &[&plugin]);
-    print!("{}", sim.plan());
-    let mass = sim.info().mass;
-    for step in 0..scene.scene.step_count() {
-        sim.step().expect("healthy");
-        if step % 2000 == 0 {
-            let s = sph_ecs::output::diagnostics::sample(
-                &sim.snapshot(),
-                mass,
-                scene.scene.spacing,
-                scene.scene.gravity,
-            );
-            println!(
-                "t = {:.3} s: kinetic energy {:.4e} J/m, max |u| {:.3} m/s",
-                s.t, s.e_kin, s.max_speed
-            );
+    }))
+}
+
+fn main() {
+    let mut args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    if args.len() == 1 {
+        let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/dambreak.ron");
+        for a in [
+            scene,
+            "--set",
+            "column.width=0.5",
+            "--set",
+            "end=Seconds(0.5)",
+            "--set",
+            "features=[\"shaking\"]",
+            "--set",
+            "name=\"shaking\"",
+        ] {
+            args.push(a.into());
         }
     }
+    std::process::exit(app().run_cli_with_args(args));
 }
 
 #[cfg(test)]
@@ -118,10 +93,10 @@ mod tests {
             omega: 1.0,
         }));
         let e = w.spawn(Kind::Fluid, DVec2::new(0.05, 0.05), DVec2::ZERO, 1000.0);
-        // Half a period in, so sin(ωt) = 1 at the predictor.
-        w.world.resource_mut::<SimClock>().time = std::f64::consts::FRAC_PI_2;
+        // A quarter period in, so sin(ωt) = 1 in this force evaluation.
+        w.world.resource_mut::<ForceEval>().time = std::f64::consts::FRAC_PI_2;
         w.gather();
-        w.world.run_schedule(sph_ecs::app::schedule::SphStage);
+        w.world.run_schedule(sph_ecs::ecs::sets::SphStage);
         let a = w.world.resource::<SolverArrays>();
         a.acc[a.slot_of[e.index_u32() as usize] as usize]
     }

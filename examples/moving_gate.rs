@@ -3,15 +3,17 @@
 //! `StepSystems::First`: it moves the gate's wall particles (obstacle 0) and gives them the
 //! gate's velocity before the neighbour rebuild copies them to the solver.
 //!
-//! Run: `cargo run --release --example moving_gate`; test: `cargo test --release --example moving_gate`.
+//! Run: `cargo run --release --example moving_gate` (the whole `sph-ecs` program with the gate,
+//! on the gated dam break, into out/moving_gate/); test: `cargo test --release --example moving_gate`.
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
-use sph_ecs::app::schedule::{RunWhen, StepSystems};
-use sph_ecs::app::simulation::Simulation;
+use sph_ecs::app::sph_app::SphApp;
 use sph_ecs::ecs::components::{Obstacle, Position, Velocity};
+use sph_ecs::ecs::plan::RunWhen;
 use sph_ecs::ecs::resources::SimClock;
-use sph_ecs::plugins::api::{SphPlugin, add_step_systems, plan};
+use sph_ecs::ecs::sets::StepSystems;
+use sph_ecs::plugins::api::{SphPlugin, add_system};
 
 /// The gate's lifting speed (m/s) and where its particles started.
 #[derive(Resource, Clone, Debug, Default)]
@@ -63,64 +65,55 @@ impl SphPlugin for GatePlugin {
     }
     fn build(&self, world: &mut World) {
         world.insert_resource(Gate { speed: self.0 });
-        add_step_systems(world, lift_gate.in_set(StepSystems::First));
-        plan(world).push(
-            "step",
-            StepSystems::First,
-            "lift_gate (user: obstacle 0 rises)",
-            RunWhen::Always,
-        );
+        let note = "user: obstacle 0 rises";
+        add_system(world, StepSystems::First, lift_gate, RunWhen::Always, note);
     }
 }
 
-/// The dam break with a gate 1 l0 thick just right of the column, on dynamic walls.
+/// The `--set`s that turn the paper's dam break into the gated one: a gate 1 l0 thick just
+/// right of the column, on dynamic walls.
+const GATE_SETS: [&str; 3] = [
+    "boundary=Dynamic(2)",
+    "obstacles=[Rectangle(x: 0.1025, y: 0.0, width: 0.005, height: 0.12)]",
+    "gauges=[]",
+];
+
+/// The gated dam break, ending as `end` (a `--set`) says.
 pub fn gated_scene(end: &str) -> sph_ecs::scene::Scene {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/dambreak.ron");
-    let sets: Vec<String> = [
-        "boundary=Dynamic(2)",
-        "obstacles=[Rectangle(x: 0.1025, y: 0.0, width: 0.005, height: 0.12)]",
-        "gauges=[]",
-        end,
-    ]
-    .map(String::from)
-    .into();
+    let mut sets: Vec<String> = GATE_SETS.map(String::from).into();
+    sets.push(end.to_string());
     sph_ecs::scene::load(path.as_ref(), &sets)
         .unwrap_or_else(|e| panic!("{e}"))
         .scene
 }
 
+/// The app: the built-in physics and a gate lifting at `speed` m/s.
+pub fn app(speed: f64) -> SphApp {
+    SphApp::new().add_plugins(GatePlugin(speed))
+}
+
 fn main() {
-    let scene = gated_scene("end=Tn(2.0)");
-    // Martin & Moyce's gate opened in a few hundredths of a second: about 1.5 m/s.
-    let mut sim = Simulation::with_plugins(&scene, &[&GatePlugin(1.5)]);
-    print!("{}", sim.plan());
-    let mass = sim.info().mass;
-    for step in 0..scene.step_count() {
-        sim.step().expect("healthy");
-        if step % 1000 == 0 {
-            let s = sph_ecs::output::diagnostics::sample(
-                &sim.snapshot(),
-                mass,
-                scene.spacing,
-                scene.gravity,
-            );
-            println!(
-                "t·sqrt(g/H) = {:.2}: front Z = {:.3}",
-                s.tn,
-                s.front / scene.column.width
-            );
+    let mut args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    if args.len() == 1 {
+        args.push(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/dambreak.ron").into());
+        for s in GATE_SETS.iter().chain(&["name=\"moving_gate\""]) {
+            args.extend(["--set".into(), s.into()]);
         }
     }
+    // Martin & Moyce's gate opened in a few hundredths of a second: about 1.5 m/s.
+    std::process::exit(app(1.5).run_cli_with_args(args));
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sph_ecs::app::simulation::Simulation;
 
     #[test]
     fn the_gate_rises_at_its_speed_and_the_fluid_stays_behind_it_at_first() {
         let scene = gated_scene("end=Seconds(0.01)");
-        let mut sim = Simulation::with_plugins(&scene, &[&GatePlugin(2.0)]);
+        let mut sim = Simulation::from_app(&app(2.0), &scene).unwrap();
         let lowest = |sim: &mut Simulation| {
             let mut q = sim.world.query::<(&Obstacle, &Position)>();
             q.iter(&sim.world)

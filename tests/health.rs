@@ -3,9 +3,9 @@
 
 use bevy_ecs::prelude::*;
 use sph_ecs::app::checkpoint::state_hash;
-use sph_ecs::app::schedule::{SphStage, StageSystems};
 use sph_ecs::app::simulation::Simulation;
 use sph_ecs::ecs::components::Kind;
+use sph_ecs::ecs::sets::{SphStage, StageSystems};
 use sph_ecs::numerics::solver_arrays::SolverArrays;
 use sph_ecs::scene::{Scene, load};
 use sph_ecs::systems::free_surface::detect_free_surface;

@@ -4,11 +4,13 @@ use bevy_ecs::entity::Entity;
 use glam::DVec2;
 use sph_ecs::ecs::components::*;
 use sph_ecs::ecs::resources::SimParams;
+use sph_ecs::numerics::diffusion::{Fourtakas, MolteniColagrossi, NoDiffusion};
 use sph_ecs::numerics::eos::Tait;
 use sph_ecs::numerics::kernels::{CubicSpline, WendlandC2};
 use sph_ecs::numerics::solver_arrays::SolverArrays;
-use sph_ecs::systems::density::{self, Fourtakas, MolteniColagrossi};
-use sph_ecs::systems::momentum::{self, Artificial, Morris, PaperLaminar};
+use sph_ecs::numerics::viscosity::{Artificial, Morris, PaperLaminar};
+use sph_ecs::systems::density;
+use sph_ecs::systems::momentum;
 use sph_ecs::testing::TinyWorld;
 use sph_ecs::validate::{Preset, dambreak, presets, still_tank};
 use std::path::{Path, PathBuf};
@@ -129,7 +131,7 @@ fn density_diffusion_smooths_a_bump_and_conserves_mass() {
             "density_diffusion=Fourtakas(0.1)"
         };
         let s = TinyWorld::scene(&[diffusion, "free_surface=Off"]);
-        let params = sph_ecs::app::setup::params_from_scene(&s);
+        let params = sph_ecs::app::setup::params_from_scene::<CubicSpline>(&s);
         let eos = Tait::new(params.rho0, params.sound_speed, params.gamma);
         // A bump on hydrostatic water under a surface at y = 0.1 m.
         let hydro = |y: f64| eos.hydrostatic_density(0.1 - y, 9.81);
@@ -162,7 +164,7 @@ fn density_diffusion_smooths_a_bump_and_conserves_mass() {
 fn fourtakas_leaves_hydrostatic_density_alone_and_molteni_does_not() {
     let s = TinyWorld::scene(&["density_diffusion=Fourtakas(0.1)", "free_surface=Off"]);
     let p = s.clone();
-    let params = sph_ecs::app::setup::params_from_scene(&p);
+    let params = sph_ecs::app::setup::params_from_scene::<CubicSpline>(&p);
     let eos = Tait::new(params.rho0, params.sound_speed, params.gamma);
     // Hydrostatic density under a free surface at y = 0.1 m.
     let hydro = |y: f64| eos.hydrostatic_density(0.1 - y, 9.81);
@@ -234,7 +236,7 @@ fn every_viscous_model_brakes_relative_motion_and_conserves_momentum() {
     ];
     for (name, sets, ua) in cases {
         let run = |w: &mut TinyWorld| {
-            w.run(density::density::<CubicSpline, density::NoDiffusion>);
+            w.run(density::density::<CubicSpline, NoDiffusion>);
             match name {
                 "paper laminar" => w.run(momentum::momentum::<CubicSpline, PaperLaminar>),
                 "Morris" => w.run(momentum::momentum::<CubicSpline, Morris>),
@@ -254,7 +256,7 @@ fn every_viscous_model_brakes_relative_motion_and_conserves_momentum() {
         &["viscous_model=Artificial(0.1)"],
         DVec2::new(-0.5, 0.0),
         |w| {
-            w.run(density::density::<CubicSpline, density::NoDiffusion>);
+            w.run(density::density::<CubicSpline, NoDiffusion>);
             w.run(momentum::momentum::<CubicSpline, Artificial>);
         },
     );

@@ -6,6 +6,7 @@ use sph_ecs::app::checkpoint::{
     Checkpoint, CheckpointError, DriverState, capture, restore, state_hash,
 };
 use sph_ecs::app::simulation::Simulation;
+use sph_ecs::app::sph_app::SphApp;
 use sph_ecs::ecs::components::*;
 use sph_ecs::scene::{Scene, load};
 use sph_ecs::systems::health::Health;
@@ -52,7 +53,7 @@ fn straight_and_resumed(s: &Scene, split: u64, total: u64) -> ((u64, Vec<u8>), (
     drop(b);
     let ck = Checkpoint::from_bytes(&bytes, "mem").unwrap();
     let mut c = Simulation {
-        world: restore(s, &ck).unwrap(),
+        world: restore(&SphApp::new(), s, &ck).unwrap(),
     };
     c.world.insert_resource(s.health.clone());
     assert_eq!(c.clock().step, split);
@@ -91,7 +92,7 @@ fn a_restored_world_has_the_same_particles_links_and_clock() {
     let mut a = sim_of(&s);
     steps(&mut a, 10);
     let ck = capture(&mut a.world, &s, DriverState::default()).unwrap();
-    let mut w = restore(&s, &ck).unwrap();
+    let mut w = restore(&SphApp::new(), &s, &ck).unwrap();
     let again = capture(&mut w, &s, DriverState::default()).unwrap();
     assert_eq!(ck, again);
     // Every ghost links to a wall particle of the restored world.
@@ -146,12 +147,12 @@ fn a_checkpoint_of_other_physics_is_refused_and_other_ends_are_allowed() {
     steps(&mut a, 2);
     let ck = capture(&mut a.world, &s, DriverState::default()).unwrap();
     let other = scene(&["viscosity=2e-3"]);
-    match restore(&other, &ck) {
+    match restore(&SphApp::new(), &other, &ck) {
         Err(CheckpointError::WrongScene(m)) => assert!(m.contains("viscosity"), "{m}"),
         other => panic!("expected a scene error, got {:?}", other.err()),
     }
     let longer = scene(&["end=Tn(9.0)", "snapshots=[]", "name=\"other\""]);
-    assert!(restore(&longer, &ck).is_ok());
+    assert!(restore(&SphApp::new(), &longer, &ck).is_ok());
 }
 
 #[test]

@@ -1,8 +1,10 @@
 //! The real schedule, built on tiny worlds: order, skipped systems, ambiguity detection.
 
 use bevy_ecs::prelude::*;
-use sph_ecs::app::schedule::{Plan, SphStage, SphStep, StageSystems, system_order};
+use sph_ecs::app::install::system_order;
+use sph_ecs::ecs::plan::Plan;
 use sph_ecs::ecs::resources::Features;
+use sph_ecs::ecs::sets::{STAGE_SETS, STEP_SETS, Slot, SphStage, SphStep, StageSystems};
 use sph_ecs::numerics::solver_arrays::SolverArrays;
 use sph_ecs::testing::TinyWorld;
 
@@ -38,24 +40,36 @@ fn step_and_stage_run_in_the_required_order() {
     let g: Vec<usize> = names.iter().map(|n| position(&stage, n)).collect();
     assert!(g.windows(2).all(|p| p[0] < p[1]), "stage order {stage:?}");
 
-    // The printed plan lists the systems in the order bevy runs them.
+    // The printed plan is the list of registered systems, in the order bevy runs them.
     let plan = w.world.resource::<Plan>().clone();
-    let planned: Vec<String> = plan
-        .entries
-        .iter()
-        .filter(|e| {
-            e.schedule == "stage"
-                && !matches!(e.when, sph_ecs::app::schedule::RunWhen::NotInScene(_))
-        })
-        .map(|e| e.system.clone())
-        .collect();
-    for (p, s) in planned.iter().zip(&stage) {
-        let short = s.split('<').next().unwrap();
-        assert!(
-            p.starts_with(short),
-            "plan {planned:?} vs schedule {stage:?}"
-        );
-    }
+    let listed = |slots: Vec<Slot>| -> Vec<String> {
+        slots
+            .into_iter()
+            .flat_map(|s| {
+                plan.in_slot(s)
+                    .map(|e| e.system.clone())
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    };
+    // Debug builds add unregistered finiteness checks (closures) between the sets.
+    let registered = |order: &[String]| -> Vec<String> {
+        order
+            .iter()
+            .filter(|s| !s.contains("closure"))
+            .map(|s| sph_ecs::plugins::api::short_name(s))
+            .collect()
+    };
+    assert_eq!(
+        listed(STEP_SETS.map(Slot::Step).into()),
+        registered(&step),
+        "step plan vs schedule"
+    );
+    assert_eq!(
+        listed(STAGE_SETS.map(Slot::Stage).into()),
+        registered(&stage),
+        "stage plan vs schedule"
+    );
 }
 
 #[test]
@@ -98,7 +112,9 @@ fn plan_says_why_systems_are_skipped() {
     );
     assert!(text.contains("skipped  detect_free_surface"), "{text}");
     assert!(
-        text.contains("runs     interactions<cubic spline, no diffusion, inviscid>"),
+        text.contains(
+            "runs     interactions<CubicSpline> (continuity + pressure + no extra terms)"
+        ),
         "{text}"
     );
     assert!(text.contains("no viscous term"), "{text}");
@@ -107,14 +123,12 @@ fn plan_says_why_systems_are_skipped() {
         .into_simulation()
         .plan();
     assert!(wet.contains("runs     mirror_ghosts"), "{wet}");
+    // One pair pass, monomorphised for the scene's terms, and no other.
     assert!(
-        wet.contains("runs     interactions<cubic spline, no diffusion, laminar"),
+        wet.contains("runs     interactions<CubicSpline, PaperLaminar> (continuity + pressure + laminar (paper eq. 11))"),
         "{wet}"
     );
-    assert!(
-        wet.contains("skipped  interactions<cubic spline, no diffusion, inviscid>"),
-        "{wet}"
-    );
+    assert_eq!(wet.matches("interactions<").count(), 1, "{wet}");
 }
 
 #[test]

@@ -2,8 +2,8 @@
 
 use bevy_ecs::entity::Entity;
 use glam::DVec2;
-use sph_ecs::app::setup::SetupInfo;
 use sph_ecs::ecs::components::*;
+use sph_ecs::ecs::resources::SetupInfo;
 use sph_ecs::ecs::resources::SimParams;
 use sph_ecs::numerics::diffusion::NoDiffusion;
 use sph_ecs::numerics::eos::Tait;
@@ -176,7 +176,8 @@ fn acc_of(w: &TinyWorld, e: bevy_ecs::entity::Entity) -> DVec2 {
 
 #[test]
 fn momentum_pushes_compressed_pairs_apart_and_adds_gravity() {
-    use sph_ecs::systems::momentum::{Inviscid, momentum};
+    use sph_ecs::numerics::viscosity::Inviscid;
+    use sph_ecs::systems::momentum::momentum;
     let (mut w, a, b) = pair(1010.0, DVec2::ZERO, DVec2::ZERO);
     w.run(momentum::<CubicSpline, Inviscid>);
     let (aa, ab) = (acc_of(&w, a), acc_of(&w, b));
@@ -190,7 +191,8 @@ fn momentum_pushes_compressed_pairs_apart_and_adds_gravity() {
 
 #[test]
 fn viscous_terms_damp_relative_motion() {
-    use sph_ecs::systems::momentum::{Artificial, Inviscid, Morris, PaperLaminar, momentum};
+    use sph_ecs::numerics::viscosity::{Artificial, Inviscid, Morris, PaperLaminar};
+    use sph_ecs::systems::momentum::momentum;
     let closing = (DVec2::new(0.1, 0.0), DVec2::new(-0.1, 0.0));
     let shear = (DVec2::new(0.0, 0.1), DVec2::new(0.0, -0.1));
     for (ua, ub) in [closing, shear] {
@@ -354,15 +356,18 @@ fn gather_and_writeback_round_trip_every_component() {
 /// term, on a moving, splashing state with walls and ghosts.
 #[test]
 fn one_pass_interactions_equal_the_separate_density_and_momentum_loops() {
+    use sph_ecs::numerics::diffusion::{DiffusionTerm, Fourtakas, MolteniColagrossi};
     use sph_ecs::numerics::kernels::WendlandC2;
+    use sph_ecs::numerics::pair_term::PairTerm;
     use sph_ecs::numerics::solver_arrays::SolverArrays;
-    use sph_ecs::systems::density::{DiffusionTerm, Fourtakas, MolteniColagrossi};
+    use sph_ecs::numerics::viscosity::{Artificial, Morris, PaperLaminar, ViscousTerm};
     use sph_ecs::systems::interactions::interactions_stage;
-    use sph_ecs::systems::momentum::{
-        Artificial, Morris, PaperLaminar, ViscousTerm, momentum_stage,
-    };
+    use sph_ecs::systems::momentum::momentum_stage;
 
-    fn compare<K: Kernel, D: DiffusionTerm, V: ViscousTerm>(a: &SolverArrays, p: &SimParams) {
+    fn compare<K: Kernel, D: DiffusionTerm + PairTerm, V: ViscousTerm + PairTerm>(
+        a: &SolverArrays,
+        p: &SimParams,
+    ) {
         let mut separate = a.clone();
         density::density_stage::<K, D>(&mut separate, p);
         ghosts::mirror_ghosts_stage(&mut separate);
@@ -372,7 +377,8 @@ fn one_pass_interactions_equal_the_separate_density_and_momentum_loops() {
         density::eos_stage(&mut one, p);
         ghosts::mirror_ghosts_stage(&mut one);
         free_surface::free_surface_stage(&mut one, p);
-        interactions_stage::<K, D, V>(&mut one, p);
+        let terms = ((D::new(p), V::new(p)), ());
+        interactions_stage::<K, _>(&mut one, p, &terms);
         let name = format!("{} / {} / {}", K::NAME, D::NAME, V::NAME);
         assert!(
             separate.drho.iter().any(|d| *d != 0.0),

@@ -15,6 +15,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use std::path::Path;
 
+use crate::app::sph_app::WorldFactory;
 use crate::app::state::{ParticleState, load_resources, save_resources};
 use crate::ecs::components::*;
 use crate::ecs::health::Health;
@@ -145,8 +146,12 @@ pub fn capture(
     world: &mut World,
     scene: &Scene,
     driver: DriverState,
-    state: &ParticleState,
 ) -> Result<Checkpoint, CheckpointError> {
+    let state = world
+        .get_resource::<ParticleState>()
+        .cloned()
+        .unwrap_or_else(ParticleState::builtin);
+    let state = &state;
     check_components(world, state)?;
     let order: Vec<Entity> = world
         .query_filtered::<Entity, With<Kind>>()
@@ -209,14 +214,18 @@ fn first_difference(a: &str, b: &str) -> String {
     "the scene's structure differs".to_string()
 }
 
-/// Puts the checkpoint's state into `world`, freshly built for `scene` by the same app: the
-/// same particles, in the same iteration order, with the same bits, links, clock and resources.
+/// Builds the world of `scene` with `app` (as a fresh run has it) holding the checkpoint's
+/// state: the same particles, in the same iteration order, with the same bits, links, clock and
+/// resources.
 pub fn restore(
-    mut world: World,
+    app: &dyn WorldFactory,
     scene: &Scene,
     ck: &Checkpoint,
-    state: &ParticleState,
 ) -> Result<World, CheckpointError> {
+    let mut world = app
+        .build_world(scene)
+        .map_err(|e| CheckpointError::WrongScene(e.to_string()))?;
+    let state = app.particle_state();
     check_scene(&mut world, scene, ck, state)?;
     let old: Vec<Entity> = world
         .query_filtered::<Entity, With<Kind>>()

@@ -184,14 +184,11 @@ pub fn run(
         ));
     }
 
-    let world = app
-        .build_world(scene)
-        .map_err(|e| RunError::Input(e.to_string()))?;
     let mut sim = match &resume {
         Some(ck) => Simulation {
-            world: restore(world, scene, ck, app.particle_state())?,
+            world: restore(app, scene, ck)?,
         },
-        None => Simulation { world },
+        None => Simulation::from_app(app, scene).map_err(|e| RunError::Input(e.to_string()))?,
     };
     if resume.is_some() {
         restore_gauge_rows(&mut sim, &opts.out.join("gauges.csv"));
@@ -271,13 +268,8 @@ pub fn run(
     let checkpoint_every = opts.checkpoint_every.or(scene.health.checkpoint_every);
     // A scene checkpoints cannot save yet is refused now, not after the run has computed.
     if checkpoint_every.is_some() {
-        capture(
-            &mut sim.world,
-            scene,
-            out.driver_state(),
-            app.particle_state(),
-        )
-        .map_err(|e| RunError::Input(e.to_string()))?;
+        capture(&mut sim.world, scene, out.driver_state())
+            .map_err(|e| RunError::Input(e.to_string()))?;
     }
     let checkpoint_path = opts.out.join(CHECKPOINT_FILE);
     let mut last_checkpoint: Option<PathBuf> = None;
@@ -334,12 +326,7 @@ pub fn run(
             None => false,
         };
         if due || interrupted {
-            match capture(
-                &mut sim.world,
-                scene,
-                out.driver_state(),
-                app.particle_state(),
-            ) {
+            match capture(&mut sim.world, scene, out.driver_state()) {
                 Ok(ck) => {
                     ck.write(&checkpoint_path)?;
                     // The gauge rows are not in the checkpoint: the file holds them for a resume.

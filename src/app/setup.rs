@@ -8,7 +8,8 @@ use std::sync::Arc;
 
 use crate::ecs::components::*;
 use crate::ecs::resources::{
-    Features, Integrator, PhysicsChoice, SceneFeatures, SetupInfo, SimClock, SimParams, Stage,
+    Features, ForceEval, Integrator, PhysicsChoice, SceneFeatures, SetupInfo, SimClock, SimParams,
+    Stage,
 };
 use crate::numerics::eos::Tait;
 use crate::numerics::kernels::{ActiveKernel, Kernel};
@@ -137,6 +138,7 @@ pub fn insert_resources(
         max_acc: 0.0,
     });
     world.insert_resource(Stage::default());
+    world.insert_resource(ForceEval::default());
     world.insert_resource(SolverArrays::default());
     world.insert_resource(GatherScratch::default());
     world.insert_resource(Health::default());

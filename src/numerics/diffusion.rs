@@ -149,6 +149,13 @@ macro_rules! diffusion_pair_term {
 
 diffusion_pair_term!(MolteniColagrossi, Fourtakas);
 
+/// The plain continuity equation adds nothing.
+impl PairTerm for NoDiffusion {
+    #[inline(always)]
+    fn add(&self, _: &Pair, _: &mut f64, _: &mut DVec2) {}
+    fn names(&self, _: &mut Vec<&'static str>) {}
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -174,6 +181,7 @@ mod tests {
             domain: (DVec2::ZERO, DVec2::ONE),
             no_slip: 0.0,
             background_pressure: 0.0,
+            kernel_support: 0.013,
         };
         let eos = Tait {
             rho0: p.rho0,

@@ -212,7 +212,8 @@ pub fn kernel_name(choice: &KernelChoice) -> &str {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use super::{CubicSpline, Kernel, WendlandC2};
+    use glam::DVec2;
 
     /// ∫W dA over a fine lattice, by a midpoint sum.
     fn integral<K: Kernel>(k: K, h: f64) -> f64 {

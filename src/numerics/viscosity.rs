@@ -175,3 +175,10 @@ macro_rules! viscous_pair_term {
 }
 
 viscous_pair_term!(PaperLaminar, Morris, Artificial);
+
+/// No viscous term adds nothing.
+impl PairTerm for Inviscid {
+    #[inline(always)]
+    fn add(&self, _: &Pair, _: &mut f64, _: &mut DVec2) {}
+    fn names(&self, _: &mut Vec<&'static str>) {}
+}

@@ -168,8 +168,28 @@ fn add_configs(
     });
 }
 
-/// `a::b::name<x::K, y::D>` → `name<K, D>`: the function's name with short type parameters.
+/// `a::b::name<x::K, ((y::D, ()), ())>` → `name<K, D>`: the function's name with short type
+/// parameters, tuples of pair terms flattened and units left out.
 pub fn short_name(full: &str) -> String {
+    let paths = strip_paths(full);
+    let Some((name, params)) = paths.split_once('<') else {
+        return paths;
+    };
+    let params = params.strip_suffix('>').unwrap_or(params);
+    let flat: Vec<&str> = params
+        .split(|c| matches!(c, ',' | '(' | ')'))
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+        .collect();
+    if flat.is_empty() {
+        name.to_string()
+    } else {
+        format!("{name}<{}>", flat.join(", "))
+    }
+}
+
+/// Drops the module paths of every name in a type name.
+fn strip_paths(full: &str) -> String {
     let mut out = String::new();
     let mut seg = String::new();
     for c in full.chars() {
