@@ -203,8 +203,9 @@ impl SnapshotLayout {
     }
 }
 
-/// Plots the particles of `snap` in the box `lo`..`hi` as a PNG: fluid coloured by pressure,
-/// walls dark grey, ghosts light grey; `spacing` (m) is the particle spacing, for marker size.
+/// Plots the particles of `snap` in the box `lo`..`hi` as a PNG: fluid coloured by pressure
+/// (scale from its 1st to 99th percentile), walls dark grey, ghosts light grey; `spacing` (m) is
+/// the particle spacing, for marker size.
 pub fn plot_snapshot(
     path: &Path,
     snap: &Snapshot,
@@ -225,6 +226,7 @@ pub fn plot_snapshot(
     }
 
     let layout = SnapshotLayout::new(lo, hi);
+    // Pressures outside this range get the end colours (`colormap` clamps).
     let (p_lo, p_hi) = pressure_range(snap);
     let spacing_px = spacing * layout.px_per_m();
     // Fluid circles just touch their neighbours; ghosts are drawn smaller to stay unobtrusive.
@@ -280,20 +282,33 @@ pub fn plot_snapshot(
     })
 }
 
-/// The fluid pressure range, widened when it is empty so the colour scale stays defined.
+/// The colour scale of the fluid pressures: see [`robust_range`].
 fn pressure_range(snap: &Snapshot) -> (f64, f64) {
-    let fluid = snap
+    let fluid: Vec<f64> = snap
         .kind
         .iter()
         .zip(&snap.pressure)
-        .filter(|&(&k, p)| k == Kind::Fluid && p.is_finite())
-        .map(|(_, &p)| p);
-    let (lo, hi) = fluid.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-        (lo.min(p), hi.max(p))
-    });
-    if lo > hi {
+        .filter(|&(&k, _)| k == Kind::Fluid)
+        .map(|(_, &p)| p)
+        .collect();
+    robust_range(&fluid)
+}
+
+/// Lower and upper percentiles of the colour scale, in per cent.
+const COLOUR_PERCENTILES: (f64, f64) = (1.0, 99.0);
+
+/// The 1st to 99th percentile of the finite `values`, widened when empty or a single value.
+pub(crate) fn robust_range(values: &[f64]) -> (f64, f64) {
+    // Percentiles, not min/max: one pressure spike (a particle squeezed against a wall) would
+    // otherwise stretch the scale and leave the rest of the field one colour.
+    let mut finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
+    if finite.is_empty() {
         return (0.0, 1.0);
     }
+    finite.sort_unstable_by(f64::total_cmp);
+    let lo = percentile(&finite, COLOUR_PERCENTILES.0);
+    let hi = percentile(&finite, COLOUR_PERCENTILES.1);
+    // A (nearly) uniform field still needs a non-empty scale for the colour map and bar.
     let pad = (lo.abs().max(hi.abs()) * 1e-3).max(1.0);
     if hi - lo < 1e-9 * pad {
         (lo - pad, hi + pad)
@@ -302,21 +317,33 @@ fn pressure_range(snap: &Snapshot) -> (f64, f64) {
     }
 }
 
-/// A vertical colour bar for pressures `p_lo`..`p_hi`, ticks in Pa, aligned with the plot.
+/// The `q`-th percentile (0..=100) of non-empty ascending `sorted`, interpolated between ranks.
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    // q·(n − 1) first: whole-number ranks then come out exact, e.g. 99·1000/100 = 990.
+    let rank = q * (sorted.len() - 1) as f64 / 100.0;
+    let (i, f) = (rank.floor() as usize, rank.fract());
+    match sorted.get(i + 1) {
+        Some(&next) if f > 0.0 => sorted[i] + f * (next - sorted[i]),
+        _ => sorted[i],
+    }
+}
+
+/// A vertical colour bar for the pressure scale `p_lo`..`p_hi`, ticks in Pa, aligned with the plot.
 fn draw_colour_bar(
     area: &DrawingArea<BitMapBackend<'_>, Shift>,
     p_lo: f64,
     p_hi: f64,
 ) -> Result<(), PlotError> {
-    const LABEL_ROOM: u32 = 30;
-    let label_style = (FAMILY, 20)
-        .into_text_style(area)
-        .pos(Pos::new(HPos::Left, VPos::Center));
-    area.draw_text(
-        "p (Pa)",
-        &label_style,
-        (10, (MARGIN + LABEL_ROOM / 2) as i32),
-    )?;
+    // Two label lines: the column is too narrow for the whole text on one.
+    const LABEL_ROOM: u32 = 50;
+    let left = Pos::new(HPos::Left, VPos::Center);
+    let top = MARGIN as i32;
+    let quantity = (FAMILY, 20).into_text_style(area).pos(left);
+    area.draw_text("pressure, Pa", &quantity, (10, top + 12))?;
+    // Say that the ends are percentiles, so a reader does not take them for the extremes.
+    let (q_lo, q_hi) = COLOUR_PERCENTILES;
+    let range = (FAMILY, 16).into_text_style(area).pos(left);
+    area.draw_text(&format!("({q_lo}–{q_hi} % range)"), &range, (10, top + 36))?;
 
     let mut bar = ChartBuilder::on(area)
         .margin_top(MARGIN + LABEL_ROOM)
@@ -638,6 +665,53 @@ mod tests {
         )
         .unwrap();
         assert_eq!(inspect(&dir.path().join("b.png")).0, WIDTH);
+    }
+
+    #[test]
+    fn robust_range_ignores_one_huge_outlier() {
+        let mut values: Vec<f64> = (0..=1000).map(f64::from).collect();
+        let clean = robust_range(&values);
+        // Percentiles of 0..=1000 interpolated between ranks: exactly 10 and 990.
+        assert_eq!(clean, (10.0, 990.0));
+        // A spike beyond the 99th percentile, high or low, leaves the range as it was; min/max
+        // would give 1e12 (or -1e12).
+        values[1000] = 1e12;
+        assert_eq!(robust_range(&values), clean);
+        values[1000] = 1000.0;
+        values[0] = -1e12;
+        assert_eq!(robust_range(&values), clean);
+    }
+
+    #[test]
+    fn robust_range_survives_degenerate_input() {
+        assert_eq!(robust_range(&[]), (0.0, 1.0));
+        assert_eq!(robust_range(&[f64::NAN, f64::INFINITY]), (0.0, 1.0));
+        let (lo, hi) = robust_range(&[5.0; 7]);
+        assert!(lo < 5.0 && hi > 5.0, "{lo}..{hi}");
+        let (lo, hi) = robust_range(&[2.0]);
+        assert!(lo < 2.0 && hi > 2.0, "{lo}..{hi}");
+        // Non-finite values are left out, not sorted to one end of the scale.
+        let (lo, hi) = robust_range(&[f64::NEG_INFINITY, 0.0, 100.0, f64::NAN, f64::INFINITY]);
+        assert!(
+            (lo - 1.0).abs() < 1e-12 && (hi - 99.0).abs() < 1e-12,
+            "{lo}..{hi}"
+        );
+    }
+
+    #[test]
+    fn pressure_range_uses_fluid_only() {
+        let mut snap = dam();
+        let fluid = pressure_range(&snap);
+        // A spike on a wall particle and on one fluid particle.
+        let wall = snap.kind.iter().position(|&k| k == Kind::Wall).unwrap();
+        snap.pressure[wall] = 1e9;
+        snap.pressure[0] = 1e9;
+        let (lo, hi) = pressure_range(&snap);
+        assert_eq!(lo, fluid.0);
+        assert!(hi <= 9810.0 * 0.8, "{hi}");
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (DVec2::splat(-0.1), DVec2::new(2.0, 1.2));
+        plot_snapshot(&dir.path().join("spike.png"), &snap, a, b, 0.02, "spike").unwrap();
     }
 
     #[test]
