@@ -1,5 +1,9 @@
 //! Reads a `.vtu` written by `write_vtu` back with the third-party Python reader meshio, so the
 //! files are known to open outside this crate (ParaView uses the same VTK XML format).
+//!
+//! Ignored by default, as it needs Python's meshio (`pip install meshio`); run it with
+//! `cargo test --release --test vtk_meshio -- --ignored`, as .ci/run does. tests/vtu_reader.rs
+//! checks the same files with a Rust reader on every `cargo test`.
 
 use std::path::Path;
 use std::process::Command;
@@ -65,6 +69,7 @@ fn json_field(json: &str, name: &str) -> (usize, f64) {
 }
 
 #[test]
+#[ignore = "needs Python's meshio: cargo test --release --test vtk_meshio -- --ignored"]
 fn meshio_reads_what_write_vtu_wrote() {
     let snap = snapshot();
     let dir = tempfile::tempdir().unwrap();
