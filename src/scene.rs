@@ -508,18 +508,45 @@ impl Scene {
     }
 }
 
+/// What a failed check returns: the offending field path and what was expected.
+type Check = Result<(), (&'static str, String)>;
+
 /// Value checks; returns the offending field path and what was expected.
-fn check(s: &Scene) -> Result<(), (&'static str, String)> {
-    fn positive(field: &'static str, v: f64, unit: &str) -> Result<(), (&'static str, String)> {
-        if v.is_finite() && v > 0.0 {
-            Ok(())
-        } else {
-            Err((
-                field,
-                format!("`{field}` must be a positive number ({unit}), got {v}"),
-            ))
-        }
+///
+/// The parts run in a fixed order and the first failure wins, so a scene with several errors
+/// always reports the same one; keep the order when adding a rule.
+fn check(s: &Scene) -> Check {
+    check_name(s)?;
+    check_gravity_and_body_force(s)?;
+    check_walls_and_periodic(s)?;
+    check_pressure_and_initial_flow(s)?;
+    check_fluid_and_spacing(s)?;
+    check_tank_and_column(s)?;
+    check_boundary(s)?;
+    check_diffusion_and_viscosity(s)?;
+    check_stepping_and_integrator(s)?;
+    check_free_surface(s)?;
+    check_time_step(s)?;
+    check_end_and_output(s)?;
+    s.health.check()?;
+    check_obstacles_and_gauges(s)?;
+    check_particle_budget(s)
+}
+
+/// `v` must be a positive finite number; `unit` says what it measures.
+fn positive(field: &'static str, v: f64, unit: &str) -> Check {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err((
+            field,
+            format!("`{field}` must be a positive number ({unit}), got {v}"),
+        ))
     }
+}
+
+/// The name becomes a folder under `out/`, so it must be one plain path component.
+fn check_name(s: &Scene) -> Check {
     if s.name.trim().is_empty() || s.name.contains(['/', '\\']) || s.name.starts_with('.') {
         return Err((
             "name",
@@ -529,6 +556,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// Gravity, what a zero gravity leaves undefined (tn, C from depth), and the body force.
+fn check_gravity_and_body_force(s: &Scene) -> Check {
     if !(s.gravity.is_finite() && s.gravity >= 0.0) {
         return Err((
             "gravity",
@@ -555,6 +587,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             format!("`body_force` must be finite, got {:?}", s.body_force),
         ));
     }
+    Ok(())
+}
+
+/// The ceiling and periodic directions, which only some wall treatments support.
+fn check_walls_and_periodic(s: &Scene) -> Check {
     if s.ceiling && !matches!(s.boundary, Boundary::Dynamic(_) | Boundary::Adami(_)) {
         return Err((
             "ceiling",
@@ -573,6 +610,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             "obstacles in periodic scenes are not supported yet".to_string(),
         ));
     }
+    Ok(())
+}
+
+/// Background pressure (closed flows only) and the initial flow (Taylor–Green needs a torus).
+fn check_pressure_and_initial_flow(s: &Scene) -> Check {
     if !(s.background_pressure.is_finite() && s.background_pressure >= 0.0) {
         return Err((
             "background_pressure",
@@ -596,6 +638,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             format!("TaylorGreen({u}) needs U > 0 and a box periodic in x and y"),
         ));
     }
+    Ok(())
+}
+
+/// Fluid properties and resolution: ρ0, spacing, smoothing, viscosity, sound speed, γ, cfl.
+fn check_fluid_and_spacing(s: &Scene) -> Check {
     positive("rho0", s.rho0, "kg/m³")?;
     positive("spacing", s.spacing, "m")?;
     if !(s.h_ratio.is_finite() && (0.5..=3.0).contains(&s.h_ratio)) {
@@ -623,7 +670,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             format!("`gamma` must be between 1 and 10, got {}", s.gamma),
         ));
     }
-    positive("cfl", s.cfl, "Courant number")?;
+    positive("cfl", s.cfl, "Courant number")
+}
+
+/// Tank and column sizes, that the column holds a particle and fits in the tank.
+fn check_tank_and_column(s: &Scene) -> Check {
     positive("tank.length", s.tank.length, "m")?;
     positive("tank.height", s.tank.height, "m")?;
     positive("column.width", s.column.width, "m")?;
@@ -656,6 +707,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// Enough wall layers to cover the kernel support 2h, and not absurdly many.
+fn check_boundary(s: &Scene) -> Check {
     let need = (2.0 * s.h_ratio).ceil() as u32;
     let rows = match s.boundary {
         Boundary::GhostRows(n) | Boundary::Dynamic(n) | Boundary::Adami(n) => Some(n),
@@ -673,6 +729,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// The δ-SPH coefficient and the artificial viscosity α.
+fn check_diffusion_and_viscosity(s: &Scene) -> Check {
     match s.density_diffusion {
         Diffusion::MolteniColagrossi(d) | Diffusion::Fourtakas(d)
             if !(d.is_finite() && d > 0.0 && d <= 1.0) =>
@@ -692,6 +753,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             format!("the artificial viscosity α must be in [0, 1], got {a}"),
         ));
     }
+    Ok(())
+}
+
+/// The adaptive time step's Courant number and the Verlet integrator's Euler interval.
+fn check_stepping_and_integrator(s: &Scene) -> Check {
     if let TimeStepping::Adaptive(c) = s.time_stepping
         && !(c.is_finite() && c > 0.0 && c <= 1.0)
     {
@@ -708,6 +774,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             "`Verlet(n)` needs n ≥ 1 (a forward-Euler step every n steps)".to_string(),
         ));
     }
+    Ok(())
+}
+
+/// The free-surface density threshold β.
+fn check_free_surface(s: &Scene) -> Check {
     if let FreeSurfaceChoice::DensityThreshold(b) = s.free_surface
         && !(b.is_finite() && b > 0.5 && b <= 1.0)
     {
@@ -716,6 +787,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             format!("the free-surface threshold β must be in (0.5, 1], got {b}"),
         ));
     }
+    Ok(())
+}
+
+/// The time step, against the stability bound of eq. (22).
+fn check_time_step(s: &Scene) -> Check {
     positive("time_step", s.time_step, "s")?;
     let bound = s.max_time_step();
     if s.time_step > bound * (1.0 + 1e-12) {
@@ -732,6 +808,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// End time and step count, snapshot times, CSV interval.
+fn check_end_and_output(s: &Scene) -> Check {
     if !(s.end.value().is_finite() && s.end.value() > 0.0) {
         return Err((
             "end",
@@ -761,7 +842,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             "`output_every` must be at least 1 step".to_string(),
         ));
     }
-    s.health.check()?;
+    Ok(())
+}
+
+/// Each obstacle's shape and that it lies in the tank; gauge names (they head CSV columns).
+fn check_obstacles_and_gauges(s: &Scene) -> Check {
     for o in &s.obstacles {
         o.check(s.spacing).map_err(|m| ("obstacles", m))?;
         let (lo, hi) = o.bounds();
@@ -783,6 +868,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             ));
         }
     }
+    Ok(())
+}
+
+/// Refuses scenes too large to allocate, before setup tries to.
+fn check_particle_budget(s: &Scene) -> Check {
     let n = s.particle_estimate();
     if n > MAX_PARTICLES {
         return Err((
