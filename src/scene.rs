@@ -2,9 +2,10 @@
 
 use serde::Deserialize;
 use std::fmt;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use crate::scene_text::{apply_set, find_field, line_col};
+use crate::scene_text::{SetError, apply_set_edit, find_field, line_col};
 
 /// A time given either in seconds or as the dimensionless t·sqrt(g/H).
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
@@ -378,6 +379,9 @@ pub fn load(path: &Path, sets: &[String]) -> Result<LoadedScene, SceneError> {
 }
 
 /// Parses and checks scene text (`path` names it in errors); `sets` are `field=value` overrides.
+///
+/// An error in text a `--set` wrote (a bad value, or a failed check of a field it set) names
+/// that `--set`; any other error is placed at its line and column in the file as written.
 pub fn parse(text: &str, path: &Path, sets: &[String]) -> Result<Scene, SceneError> {
     let err = |at, from_set: Option<&String>, message: String| SceneError {
         file: path.to_path_buf(),
@@ -385,49 +389,28 @@ pub fn parse(text: &str, path: &Path, sets: &[String]) -> Result<Scene, SceneErr
         from_set: from_set.cloned(),
         message,
     };
-    let mut text = text.to_string();
-    // Which byte ranges hold `--set` values, so errors there name the `--set`.
-    let mut patched: Vec<(String, String, std::ops::Range<usize>)> = Vec::new();
-    for s in sets {
-        let (t, range) = apply_set(&text, s).map_err(|e| err(None, Some(s), e.to_string()))?;
-        let grow = t.len() as isize - text.len() as isize;
-        for (_, _, r) in patched.iter_mut() {
-            if r.start >= range.start {
-                *r = (r.start as isize + grow) as usize..(r.end as isize + grow) as usize;
-            }
-        }
-        text = t;
-        let path = s
-            .split_once('=')
-            .map_or(s.as_str(), |(p, _)| p.trim())
-            .to_string();
-        patched.retain(|(p, _, _)| *p != path);
-        patched.push((path, s.clone(), range));
-    }
-    // RON may place an error just before the value it rejects: allow a little slack.
-    let set_at = |offset: usize| {
-        patched
-            .iter()
-            .find(|(_, _, r)| r.start.saturating_sub(2) <= offset && offset <= r.end + 1)
-            .map(|(_, s, _)| s)
+    let patched = Patched::new(text, sets).map_err(|(s, e)| err(None, Some(s), e.to_string()))?;
+    // An error in text a `--set` wrote names that `--set`; any other is located in the file
+    // as the user wrote it, not in the patched text whose columns a `--set` may have moved.
+    let locate = |offset: usize, slack: (usize, usize)| match patched.set_at(offset, slack) {
+        Some(s) => (None, Some(s)),
+        None => (Some(line_col(text, patched.file_offset(offset))), None),
     };
 
-    let scene: Scene = ron::Options::default().from_str(&text).map_err(|e| {
-        let (line, col) = (e.span.start.line, e.span.start.col);
-        let offset = offset_of(&text, line, col);
-        match set_at(offset) {
-            Some(s) => err(None, Some(s), e.code.to_string()),
-            None => err(Some((line, col)), None, e.code.to_string()),
-        }
-    })?;
+    let scene: Scene = ron::Options::default()
+        .from_str(&patched.text)
+        .map_err(|e| {
+            let offset = offset_of(&patched.text, e.span.start.line, e.span.start.col);
+            // RON may place an error just before the value it rejects: allow a little slack.
+            let (at, from_set) = locate(offset, (2, 1));
+            err(at, from_set, e.code.to_string())
+        })?;
 
     if let Err((field, message)) = check(&scene) {
-        let span = find_field(&text, field);
-        let from_set = span.as_ref().and_then(|s| set_at(s.value.start));
-        let at = match (&span, from_set) {
-            (Some(s), None) => Some(line_col(&text, s.value.start)),
-            _ => None,
-        };
+        let span = find_field(&patched.text, field);
+        let (at, from_set) = span
+            .as_ref()
+            .map_or((None, None), |s| locate(s.value.start, (0, 0)));
         let message = if span.is_none() {
             format!("{message} (`{field}` is at its default)")
         } else {
@@ -436,6 +419,78 @@ pub fn parse(text: &str, path: &Path, sets: &[String]) -> Result<Scene, SceneErr
         return Err(err(at, from_set, message));
     }
     Ok(scene)
+}
+
+/// The scene text with the `--set`s applied, and enough of their history to trace any byte of
+/// it to the `--set` that wrote it or to its place in the file.
+struct Patched<'a> {
+    /// The patched text.
+    text: String,
+    /// Each `--set` with the bytes of `text` it wrote and that no later `--set` overwrote.
+    written: Vec<(&'a String, Range<usize>)>,
+    /// Every edit in order: the bytes it replaced in the text of its time, and its new length.
+    edits: Vec<(Range<usize>, usize)>,
+}
+
+impl<'a> Patched<'a> {
+    /// Applies `sets` in order; on failure, the `--set` that failed and why.
+    fn new(text: &str, sets: &'a [String]) -> Result<Self, (&'a String, SetError)> {
+        let mut p = Patched {
+            text: text.to_string(),
+            written: Vec::new(),
+            edits: Vec::new(),
+        };
+        for s in sets {
+            let e = apply_set_edit(&p.text, s).map_err(|e| (s, e))?;
+            let grow = e.text.len() as isize - p.text.len() as isize;
+            // Overwritten ranges go; ranges after the edit move; one holding it (a field set
+            // inside a struct an earlier `--set` wrote) grows with it.
+            let old = &e.replaced;
+            p.written.retain_mut(|(_, r)| {
+                let covered = !old.is_empty() && old.start <= r.start && r.end <= old.end;
+                if covered {
+                    return false;
+                }
+                if r.start >= old.end {
+                    *r = r.start.saturating_add_signed(grow)..r.end.saturating_add_signed(grow);
+                } else if r.start < old.start && old.end < r.end {
+                    r.end = r.end.saturating_add_signed(grow);
+                } else if r.end > old.start {
+                    return false;
+                }
+                true
+            });
+            p.edits.push((
+                e.replaced.clone(),
+                e.replaced.len().saturating_add_signed(grow),
+            ));
+            p.written.push((s, e.written));
+            p.text = e.text;
+        }
+        Ok(p)
+    }
+
+    /// The `--set` that wrote the byte at `offset`, allowing `slack` bytes (before, after) for
+    /// errors placed next to a value; the innermost when `--set`s nest.
+    fn set_at(&self, offset: usize, (before, after): (usize, usize)) -> Option<&'a String> {
+        self.written
+            .iter()
+            .filter(|(_, r)| r.start.saturating_sub(before) <= offset && offset <= r.end + after)
+            .min_by_key(|(_, r)| r.len())
+            .map(|(s, _)| *s)
+    }
+
+    /// Where a byte of the patched text is in the unpatched file (inside an edit: its start).
+    fn file_offset(&self, mut offset: usize) -> usize {
+        for (old, len) in self.edits.iter().rev() {
+            if offset >= old.start + len {
+                offset = offset - len + old.len();
+            } else if offset > old.start {
+                offset = old.start;
+            }
+        }
+        offset
+    }
 }
 
 /// Byte offset of a 1-based line and column.

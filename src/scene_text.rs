@@ -177,12 +177,67 @@ pub enum SetError {
     /// The document has no struct to put the field in.
     #[error("cannot place `{0}`: the scene is not a RON struct")]
     NoStruct(String),
+    /// The value is not one complete RON value, so it would swallow or break the file after it.
+    #[error(
+        "the value of `{0}` is not one complete RON value (an unclosed bracket or quote, a comma outside brackets, or a comment)"
+    )]
+    Value(String),
+}
+
+/// Whether `v` is one complete RON value: brackets balanced, quotes closed, no comma outside
+/// brackets and no comment. Anything else, pasted into the file, would eat or break the text
+/// after it and the parser would report the damage at a place in the file.
+fn is_one_value(v: &str) -> bool {
+    let b = v.as_bytes();
+    let mut open = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        match b[i] {
+            q @ (b'"' | b'\'') => {
+                i += 1;
+                while i < b.len() && b[i] != q {
+                    i += if b[i] == b'\\' { 2 } else { 1 };
+                }
+                if i >= b.len() {
+                    return false;
+                }
+            }
+            b'(' => open.push(b')'),
+            b'[' => open.push(b']'),
+            b'{' => open.push(b'}'),
+            c @ (b')' | b']' | b'}') if open.pop() != Some(c) => return false,
+            b',' if open.is_empty() => return false,
+            b'/' if matches!(b.get(i + 1), Some(b'/' | b'*')) => return false,
+            _ => {}
+        }
+        i += 1;
+    }
+    open.is_empty()
+}
+
+/// One applied `--set`: the patched text and where the edit sits, so that errors can be traced
+/// to the `--set` that wrote the text or back to the file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct SetEdit {
+    /// The patched text.
+    pub text: String,
+    /// The bytes of the unpatched text that were replaced (empty when the field was inserted).
+    pub replaced: Range<usize>,
+    /// The bytes of the patched text the `--set` wrote: its value, or the whole inserted field.
+    pub written: Range<usize>,
+    /// The bytes of the new value in the patched text.
+    pub value: Range<usize>,
 }
 
 /// Applies one `path=value` override to the text: replaces the field's value, or adds the field
 /// to its struct when the file leaves it at its default. Returns the patched text and the byte
 /// range the new value occupies in it.
 pub fn apply_set(text: &str, assignment: &str) -> Result<(String, Range<usize>), SetError> {
+    apply_set_edit(text, assignment).map(|e| (e.text, e.value))
+}
+
+/// [`apply_set`], also saying which bytes the edit replaced and which it wrote.
+pub(crate) fn apply_set_edit(text: &str, assignment: &str) -> Result<SetEdit, SetError> {
     let (path, value) = assignment
         .split_once('=')
         .map(|(p, v)| (p.trim(), v.trim()))
@@ -194,13 +249,21 @@ pub fn apply_set(text: &str, assignment: &str) -> Result<(String, Range<usize>),
     {
         return Err(SetError::Syntax(assignment.to_string()));
     }
+    if !is_one_value(value) {
+        return Err(SetError::Value(assignment.to_string()));
+    }
     if let Some(span) = find_field(text, path) {
         let mut out = String::with_capacity(text.len() + value.len());
         out.push_str(&text[..span.value.start]);
         out.push_str(value);
         out.push_str(&text[span.value.end..]);
         let r = span.value.start..span.value.start + value.len();
-        return Ok((out, r));
+        return Ok(SetEdit {
+            text: out,
+            replaced: span.value,
+            written: r.clone(),
+            value: r,
+        });
     }
     // Insert `last: value,` into the deepest struct of the path that exists, nesting the rest.
     let parts: Vec<&str> = path.split('.').collect();
@@ -233,12 +296,18 @@ pub fn apply_set(text: &str, assignment: &str) -> Result<(String, Range<usize>),
     for _ in depth..parts.len() - 1 {
         insert.push(')');
     }
+    let written = body..body + insert.len();
     insert.push_str(", ");
     let mut out = String::with_capacity(text.len() + insert.len());
     out.push_str(&text[..body]);
     out.push_str(&insert);
     out.push_str(&text[body..]);
-    Ok((out, vstart..vstart + value.len()))
+    Ok(SetEdit {
+        text: out,
+        replaced: body..body,
+        written,
+        value: vstart..vstart + value.len(),
+    })
 }
 
 #[cfg(test)]
@@ -294,6 +363,34 @@ Scene(
             apply_set("[1, 2]", "a=1"),
             Err(SetError::NoStruct(_))
         ));
+    }
+
+    #[test]
+    fn set_values_must_be_one_value() {
+        for good in [
+            "1e-3",
+            "Tn(1.0)",
+            "[Tn(0.5), Tn(1.0)]",
+            "\"a, (b\"",
+            "\"q\\\"\"",
+            "'('",
+        ] {
+            assert!(is_one_value(good), "{good}");
+        }
+        for bad in [
+            "Tn(1.0",
+            "Tn(1.0))",
+            "(]",
+            "\"a",
+            "\"a\\\"",
+            "1, x: 2",
+            "1 // c",
+            "1 /* c */",
+        ] {
+            assert!(!is_one_value(bad), "{bad}");
+            let set = format!("spacing={bad}");
+            assert_eq!(apply_set(DOC, &set), Err(SetError::Value(set.clone())));
+        }
     }
 
     #[test]

@@ -133,3 +133,124 @@ fn missing_file_is_an_error_not_a_panic() {
         "{e}"
     );
 }
+
+/// A `--set` of a field the file leaves out is inserted at the top of its struct; an error there
+/// names the `--set`, not that place in the file (it used to say `scenes/x.ron:4:7`).
+#[test]
+fn errors_in_fields_a_set_adds_name_the_set() {
+    let text = dambreak_text();
+    for (sets, message) in [
+        (
+            &["nonsense=1"][..],
+            "Unexpected field named `nonsense` in `Scene`",
+        ),
+        (
+            &["tank.width=1"],
+            "Unexpected field named `width` in `Tank`",
+        ),
+        (
+            &["periodic.z=true"],
+            "Unexpected field named `z` in `Periodic`",
+        ),
+        (
+            &["periodic.x=true"],
+            "periodic scenes need boundary Dynamic(n), Adami(n) or NoWalls",
+        ),
+        // A later insertion moves the earlier one; the error still names the earlier one.
+        (&["gama=7", "no_slip=true"], "Unexpected field named `gama`"),
+    ] {
+        let e = err(&text, sets);
+        let set = sets[0];
+        assert_eq!(e.at, None, "{e}");
+        assert_eq!(e.from_set.as_deref(), Some(set), "{e}");
+        let shown = format!("scenes/x.ron: in --set {set}: {message}");
+        assert!(e.to_string().starts_with(&shown), "{e}");
+    }
+    let e = err(&text, &["spacing=abc"]);
+    assert_eq!(
+        e.to_string(),
+        "scenes/x.ron: in --set spacing=abc: Expected float"
+    );
+}
+
+/// A value that is not one whole RON value would eat or break the file text after it, and the
+/// parser used to report the damage at a line of the file; it is refused as the `--set`.
+#[test]
+fn set_values_that_are_not_one_value_are_refused() {
+    for set in [
+        "end=Tn(1.0",
+        "end=Tn(1.0))",
+        "name=\"a",
+        "spacing=0.004 // finer",
+        "spacing=0.004, gamma: 3.0",
+    ] {
+        let e = err(&dambreak_text(), &[set]);
+        assert_eq!(e.at, None, "{e}");
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "scenes/x.ron: in --set {set}: the value of `{set}` is not one complete RON value (an unclosed bracket or quote, a comma outside brackets, or a comment)"
+            )
+        );
+    }
+}
+
+/// When one `--set` writes inside a struct another wrote, the inner one is named.
+#[test]
+fn nested_sets_name_the_inner_set() {
+    let tank = "tank=(length: 0.5, height: 0.3)";
+    let e = err(&dambreak_text(), &[tank, "tank.length=abc"]);
+    assert_eq!(
+        e.to_string(),
+        "scenes/x.ron: in --set tank.length=abc: Expected float"
+    );
+    let e = err(&dambreak_text(), &[tank, "tank.length=-1"]);
+    assert_eq!(
+        e.to_string(),
+        "scenes/x.ron: in --set tank.length=-1: `tank.length` must be a positive number (m), got -1"
+    );
+    // The outer one is still named for what it wrote itself.
+    let e = err(
+        &dambreak_text(),
+        &["tank=(length: 0.5, height: -1)", "tank.length=1"],
+    );
+    assert_eq!(
+        e.from_set.as_deref(),
+        Some("tank=(length: 0.5, height: -1)")
+    );
+}
+
+/// Errors in the file keep the file's line and column when a `--set` changed the length of
+/// text before them on the same line (they used to get the patched text's column).
+#[test]
+fn file_errors_keep_their_file_column_under_sets() {
+    // RON reports a value of the wrong type from the blank before it.
+    for (bad, message, before) in [
+        (
+            "-0.3",
+            "`tank.height` must be a positive number (m), got -0.3",
+            0,
+        ),
+        ("\"x\"", "Expected float", 1),
+    ] {
+        let tank = format!("tank: (length: 0.5, height: {bad}),");
+        let text = dambreak_text().replace("tank: (length: 0.5, height: 0.3),", &tank);
+        let line = text
+            .lines()
+            .position(|l| l.starts_with("    tank:"))
+            .unwrap()
+            + 1;
+        let col = "    tank: (length: 0.5, height: ".len() + 1 - before;
+        for sets in [
+            &[][..],
+            &["tank.length=0.55"],
+            &["tank.length=5", "gamma=7.5", "no_slip=true"],
+            &["description=\"two\nlines\""],
+        ] {
+            let e = err(&text, sets);
+            assert_eq!(e.from_set, None, "{e}");
+            assert_eq!(e.at, Some((line, col)), "{sets:?}: {e}");
+            assert_eq!(e.message, message, "{e}");
+        }
+    }
+}
