@@ -550,7 +550,8 @@ impl Scene {
         )
     }
 
-    /// Particle count estimate (fluid + wall + ghost) used to refuse huge scenes before allocating.
+    /// Particle count estimate (fluid + wall + ghost) used to refuse huge scenes before allocating;
+    /// `u64::MAX` when the count does not fit in a u64.
     pub fn particle_estimate(&self) -> u64 {
         let (nx, ny) = self.column_cells();
         let layers = self.boundary.layers() as u64;
@@ -929,6 +930,17 @@ fn check_obstacles_and_gauges(s: &Scene) -> Check {
 /// Refuses scenes too large to allocate, before setup tries to.
 fn check_particle_budget(s: &Scene) -> Check {
     let n = s.particle_estimate();
+    if n == u64::MAX {
+        // The estimate saturated: the real count is unknown, only that it is over the limit,
+        // so say that rather than print u64::MAX as if it were the count.
+        return Err((
+            "spacing",
+            format!(
+                "the scene asks for more than {MAX_PARTICLES} particles (too many to count), which would need more than {:.1} GiB; at most {MAX_PARTICLES} are allowed",
+                MAX_PARTICLES as f64 * BYTES_PER_PARTICLE as f64 / (1u64 << 30) as f64
+            ),
+        ));
+    }
     if n > MAX_PARTICLES {
         return Err((
             "spacing",

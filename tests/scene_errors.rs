@@ -124,6 +124,25 @@ fn huge_scenes_are_refused_with_count_and_memory() {
     );
 }
 
+/// A scene whose particle count does not even fit in a u64 says "more than" the limit; it used
+/// to print the saturated count, 18446744073709551615, as if it were the count.
+#[test]
+fn scenes_too_large_to_count_say_more_than_the_limit() {
+    // cfl=1e30 lets the absurd spacing past the time-step check, which comes first.
+    let sets = ["spacing=1e-30", "cfl=1e30"];
+    let e = err(&dambreak_text(), &sets);
+    assert_eq!(
+        e.to_string(),
+        "scenes/x.ron: in --set spacing=1e-30: the scene asks for more than 50000000 particles (too many to count), which would need more than 27.9 GiB; at most 50000000 are allowed"
+    );
+    for wrong in [&u64::MAX.to_string()[..], "inf", "NaN"] {
+        assert!(!e.message.contains(wrong), "{e}");
+    }
+    // A count that fits is still given as one.
+    let e = err(&dambreak_text(), &["spacing=1e-6", "time_step=1e-9"]);
+    assert!(e.message.starts_with("the scene asks for about "), "{e}");
+}
+
 #[test]
 fn missing_file_is_an_error_not_a_panic() {
     let e = load(Path::new("no/such/scene.ron"), &[]).unwrap_err();

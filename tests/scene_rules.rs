@@ -326,10 +326,10 @@ fn a_tank_too_long_to_count_is_refused_not_wrapped() {
     // pass the check, and then panic (capacity overflow) while spawning the walls.
     let text = dambreak().replace("length: 0.5", "length: 1e300");
     let e = parse(&text, Path::new("x.ron"), &[]).unwrap_err();
-    assert!(
-        e.message
-            .starts_with(&format!("the scene asks for about {} particles", u64::MAX)),
-        "{e}"
+    // The saturated count is not the count: the message says "more than", not u64::MAX.
+    assert_eq!(
+        e.message,
+        "the scene asks for more than 50000000 particles (too many to count), which would need more than 27.9 GiB; at most 50000000 are allowed"
     );
 }
 
