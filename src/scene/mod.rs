@@ -2,6 +2,7 @@
 
 use serde::Deserialize;
 use std::fmt;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 pub mod health;
@@ -9,7 +10,7 @@ pub mod reference;
 pub mod shapes;
 pub mod text;
 
-use crate::scene::text::{apply_set, find_field, line_col};
+use crate::scene::text::{SetError, apply_set_edit, find_field, line_col};
 
 /// A time given either in seconds or as the dimensionless t·sqrt(g/H).
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
@@ -385,6 +386,9 @@ pub fn load(path: &Path, sets: &[String]) -> Result<LoadedScene, SceneError> {
 }
 
 /// Parses and checks scene text (`path` names it in errors); `sets` are `field=value` overrides.
+///
+/// An error in text a `--set` wrote (a bad value, or a failed check of a field it set) names
+/// that `--set`; any other error is placed at its line and column in the file as written.
 pub fn parse(text: &str, path: &Path, sets: &[String]) -> Result<Scene, SceneError> {
     let err = |at, from_set: Option<&String>, message: String| SceneError {
         file: path.to_path_buf(),
@@ -392,49 +396,28 @@ pub fn parse(text: &str, path: &Path, sets: &[String]) -> Result<Scene, SceneErr
         from_set: from_set.cloned(),
         message,
     };
-    let mut text = text.to_string();
-    // Which byte ranges hold `--set` values, so errors there name the `--set`.
-    let mut patched: Vec<(String, String, std::ops::Range<usize>)> = Vec::new();
-    for s in sets {
-        let (t, range) = apply_set(&text, s).map_err(|e| err(None, Some(s), e.to_string()))?;
-        let grow = t.len() as isize - text.len() as isize;
-        for (_, _, r) in patched.iter_mut() {
-            if r.start >= range.start {
-                *r = (r.start as isize + grow) as usize..(r.end as isize + grow) as usize;
-            }
-        }
-        text = t;
-        let path = s
-            .split_once('=')
-            .map_or(s.as_str(), |(p, _)| p.trim())
-            .to_string();
-        patched.retain(|(p, _, _)| *p != path);
-        patched.push((path, s.clone(), range));
-    }
-    // RON may place an error just before the value it rejects: allow a little slack.
-    let set_at = |offset: usize| {
-        patched
-            .iter()
-            .find(|(_, _, r)| r.start.saturating_sub(2) <= offset && offset <= r.end + 1)
-            .map(|(_, s, _)| s)
+    let patched = Patched::new(text, sets).map_err(|(s, e)| err(None, Some(s), e.to_string()))?;
+    // An error in text a `--set` wrote names that `--set`; any other is located in the file
+    // as the user wrote it, not in the patched text whose columns a `--set` may have moved.
+    let locate = |offset: usize, slack: (usize, usize)| match patched.set_at(offset, slack) {
+        Some(s) => (None, Some(s)),
+        None => (Some(line_col(text, patched.file_offset(offset))), None),
     };
 
-    let scene: Scene = ron::Options::default().from_str(&text).map_err(|e| {
-        let (line, col) = (e.span.start.line, e.span.start.col);
-        let offset = offset_of(&text, line, col);
-        match set_at(offset) {
-            Some(s) => err(None, Some(s), e.code.to_string()),
-            None => err(Some((line, col)), None, e.code.to_string()),
-        }
-    })?;
+    let scene: Scene = ron::Options::default()
+        .from_str(&patched.text)
+        .map_err(|e| {
+            let offset = offset_of(&patched.text, e.span.start.line, e.span.start.col);
+            // RON may place an error just before the value it rejects: allow a little slack.
+            let (at, from_set) = locate(offset, (2, 1));
+            err(at, from_set, e.code.to_string())
+        })?;
 
     if let Err((field, message)) = check(&scene) {
-        let span = find_field(&text, field);
-        let from_set = span.as_ref().and_then(|s| set_at(s.value.start));
-        let at = match (&span, from_set) {
-            (Some(s), None) => Some(line_col(&text, s.value.start)),
-            _ => None,
-        };
+        let span = find_field(&patched.text, field);
+        let (at, from_set) = span
+            .as_ref()
+            .map_or((None, None), |s| locate(s.value.start, (0, 0)));
         let message = if span.is_none() {
             format!("{message} (`{field}` is at its default)")
         } else {
@@ -443,6 +426,78 @@ pub fn parse(text: &str, path: &Path, sets: &[String]) -> Result<Scene, SceneErr
         return Err(err(at, from_set, message));
     }
     Ok(scene)
+}
+
+/// The scene text with the `--set`s applied, and enough of their history to trace any byte of
+/// it to the `--set` that wrote it or to its place in the file.
+struct Patched<'a> {
+    /// The patched text.
+    text: String,
+    /// Each `--set` with the bytes of `text` it wrote and that no later `--set` overwrote.
+    written: Vec<(&'a String, Range<usize>)>,
+    /// Every edit in order: the bytes it replaced in the text of its time, and its new length.
+    edits: Vec<(Range<usize>, usize)>,
+}
+
+impl<'a> Patched<'a> {
+    /// Applies `sets` in order; on failure, the `--set` that failed and why.
+    fn new(text: &str, sets: &'a [String]) -> Result<Self, (&'a String, SetError)> {
+        let mut p = Patched {
+            text: text.to_string(),
+            written: Vec::new(),
+            edits: Vec::new(),
+        };
+        for s in sets {
+            let e = apply_set_edit(&p.text, s).map_err(|e| (s, e))?;
+            let grow = e.text.len() as isize - p.text.len() as isize;
+            // Overwritten ranges go; ranges after the edit move; one holding it (a field set
+            // inside a struct an earlier `--set` wrote) grows with it.
+            let old = &e.replaced;
+            p.written.retain_mut(|(_, r)| {
+                let covered = !old.is_empty() && old.start <= r.start && r.end <= old.end;
+                if covered {
+                    return false;
+                }
+                if r.start >= old.end {
+                    *r = r.start.saturating_add_signed(grow)..r.end.saturating_add_signed(grow);
+                } else if r.start < old.start && old.end < r.end {
+                    r.end = r.end.saturating_add_signed(grow);
+                } else if r.end > old.start {
+                    return false;
+                }
+                true
+            });
+            p.edits.push((
+                e.replaced.clone(),
+                e.replaced.len().saturating_add_signed(grow),
+            ));
+            p.written.push((s, e.written));
+            p.text = e.text;
+        }
+        Ok(p)
+    }
+
+    /// The `--set` that wrote the byte at `offset`, allowing `slack` bytes (before, after) for
+    /// errors placed next to a value; the innermost when `--set`s nest.
+    fn set_at(&self, offset: usize, (before, after): (usize, usize)) -> Option<&'a String> {
+        self.written
+            .iter()
+            .filter(|(_, r)| r.start.saturating_sub(before) <= offset && offset <= r.end + after)
+            .min_by_key(|(_, r)| r.len())
+            .map(|(s, _)| *s)
+    }
+
+    /// Where a byte of the patched text is in the unpatched file (inside an edit: its start).
+    fn file_offset(&self, mut offset: usize) -> usize {
+        for (old, len) in self.edits.iter().rev() {
+            if offset >= old.start + len {
+                offset = offset - len + old.len();
+            } else if offset > old.start {
+                offset = old.start;
+            }
+        }
+        offset
+    }
 }
 
 /// Byte offset of a 1-based line and column.
@@ -502,7 +557,8 @@ impl Scene {
         )
     }
 
-    /// Particle count estimate (fluid + wall + ghost) used to refuse huge scenes before allocating.
+    /// Particle count estimate (fluid + wall + ghost) used to refuse huge scenes before allocating;
+    /// `u64::MAX` when the count does not fit in a u64.
     pub fn particle_estimate(&self) -> u64 {
         let (nx, ny) = self.column_cells();
         let layers = self.boundary.layers() as u64;
@@ -515,18 +571,45 @@ impl Scene {
     }
 }
 
+/// What a failed check returns: the offending field path and what was expected.
+type Check = Result<(), (&'static str, String)>;
+
 /// Value checks; returns the offending field path and what was expected.
-fn check(s: &Scene) -> Result<(), (&'static str, String)> {
-    fn positive(field: &'static str, v: f64, unit: &str) -> Result<(), (&'static str, String)> {
-        if v.is_finite() && v > 0.0 {
-            Ok(())
-        } else {
-            Err((
-                field,
-                format!("`{field}` must be a positive number ({unit}), got {v}"),
-            ))
-        }
+///
+/// The parts run in a fixed order and the first failure wins, so a scene with several errors
+/// always reports the same one; keep the order when adding a rule.
+fn check(s: &Scene) -> Check {
+    check_name(s)?;
+    check_gravity_and_body_force(s)?;
+    check_walls_and_periodic(s)?;
+    check_pressure_and_initial_flow(s)?;
+    check_fluid_and_spacing(s)?;
+    check_tank_and_column(s)?;
+    check_boundary(s)?;
+    check_diffusion_and_viscosity(s)?;
+    check_stepping_and_integrator(s)?;
+    check_free_surface(s)?;
+    check_time_step(s)?;
+    check_end_and_output(s)?;
+    s.health.check()?;
+    check_obstacles_and_gauges(s)?;
+    check_particle_budget(s)
+}
+
+/// `v` must be a positive finite number; `unit` says what it measures.
+fn positive(field: &'static str, v: f64, unit: &str) -> Check {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err((
+            field,
+            format!("`{field}` must be a positive number ({unit}), got {v}"),
+        ))
     }
+}
+
+/// The name becomes a folder under `out/`, so it must be one plain path component.
+fn check_name(s: &Scene) -> Check {
     if s.name.trim().is_empty() || s.name.contains(['/', '\\']) || s.name.starts_with('.') {
         return Err((
             "name",
@@ -536,6 +619,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// Gravity, what a zero gravity leaves undefined (tn, C from depth), and the body force.
+fn check_gravity_and_body_force(s: &Scene) -> Check {
     if !(s.gravity.is_finite() && s.gravity >= 0.0) {
         return Err((
             "gravity",
@@ -562,6 +650,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             format!("`body_force` must be finite, got {:?}", s.body_force),
         ));
     }
+    Ok(())
+}
+
+/// The ceiling and periodic directions, which only some wall treatments support.
+fn check_walls_and_periodic(s: &Scene) -> Check {
     if s.ceiling && !matches!(s.boundary, Boundary::Dynamic(_) | Boundary::Adami(_)) {
         return Err((
             "ceiling",
@@ -580,6 +673,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             "obstacles in periodic scenes are not supported yet".to_string(),
         ));
     }
+    Ok(())
+}
+
+/// Background pressure (closed flows only) and the initial flow (Taylor–Green needs a torus).
+fn check_pressure_and_initial_flow(s: &Scene) -> Check {
     if !(s.background_pressure.is_finite() && s.background_pressure >= 0.0) {
         return Err((
             "background_pressure",
@@ -603,6 +701,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             format!("TaylorGreen({u}) needs U > 0 and a box periodic in x and y"),
         ));
     }
+    Ok(())
+}
+
+/// Fluid properties and resolution: ρ0, spacing, smoothing, viscosity, sound speed, γ, cfl.
+fn check_fluid_and_spacing(s: &Scene) -> Check {
     positive("rho0", s.rho0, "kg/m³")?;
     positive("spacing", s.spacing, "m")?;
     if !(s.h_ratio.is_finite() && (0.5..=3.0).contains(&s.h_ratio)) {
@@ -630,7 +733,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             format!("`gamma` must be between 1 and 10, got {}", s.gamma),
         ));
     }
-    positive("cfl", s.cfl, "Courant number")?;
+    positive("cfl", s.cfl, "Courant number")
+}
+
+/// Tank and column sizes, that the column holds a particle and fits in the tank.
+fn check_tank_and_column(s: &Scene) -> Check {
     positive("tank.length", s.tank.length, "m")?;
     positive("tank.height", s.tank.height, "m")?;
     positive("column.width", s.column.width, "m")?;
@@ -663,6 +770,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// Enough wall layers to cover the kernel support 2h, and not absurdly many.
+fn check_boundary(s: &Scene) -> Check {
     let need = (2.0 * s.h_ratio).ceil() as u32;
     let rows = match s.boundary {
         Boundary::GhostRows(n) | Boundary::Dynamic(n) | Boundary::Adami(n) => Some(n),
@@ -680,6 +792,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// The δ-SPH coefficient and the artificial viscosity α.
+fn check_diffusion_and_viscosity(s: &Scene) -> Check {
     match s.density_diffusion {
         Diffusion::MolteniColagrossi(d) | Diffusion::Fourtakas(d)
             if !(d.is_finite() && d > 0.0 && d <= 1.0) =>
@@ -699,6 +816,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             format!("the artificial viscosity α must be in [0, 1], got {a}"),
         ));
     }
+    Ok(())
+}
+
+/// The adaptive time step's Courant number and the Verlet integrator's Euler interval.
+fn check_stepping_and_integrator(s: &Scene) -> Check {
     if let TimeStepping::Adaptive(c) = s.time_stepping
         && !(c.is_finite() && c > 0.0 && c <= 1.0)
     {
@@ -715,6 +837,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             "`Verlet(n)` needs n ≥ 1 (a forward-Euler step every n steps)".to_string(),
         ));
     }
+    Ok(())
+}
+
+/// The free-surface density threshold β.
+fn check_free_surface(s: &Scene) -> Check {
     if let FreeSurfaceChoice::DensityThreshold(b) = s.free_surface
         && !(b.is_finite() && b > 0.5 && b <= 1.0)
     {
@@ -723,6 +850,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             format!("the free-surface threshold β must be in (0.5, 1], got {b}"),
         ));
     }
+    Ok(())
+}
+
+/// The time step, against the stability bound of eq. (22).
+fn check_time_step(s: &Scene) -> Check {
     positive("time_step", s.time_step, "s")?;
     let bound = s.max_time_step();
     if s.time_step > bound * (1.0 + 1e-12) {
@@ -739,6 +871,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// End time and step count, snapshot times, CSV interval.
+fn check_end_and_output(s: &Scene) -> Check {
     if !(s.end.value().is_finite() && s.end.value() > 0.0) {
         return Err((
             "end",
@@ -768,7 +905,11 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             "`output_every` must be at least 1 step".to_string(),
         ));
     }
-    s.health.check()?;
+    Ok(())
+}
+
+/// Each obstacle's shape and that it lies in the tank; gauge names (they head CSV columns).
+fn check_obstacles_and_gauges(s: &Scene) -> Check {
     for o in &s.obstacles {
         o.check(s.spacing).map_err(|m| ("obstacles", m))?;
         let (lo, hi) = o.bounds();
@@ -790,7 +931,23 @@ fn check(s: &Scene) -> Result<(), (&'static str, String)> {
             ));
         }
     }
+    Ok(())
+}
+
+/// Refuses scenes too large to allocate, before setup tries to.
+fn check_particle_budget(s: &Scene) -> Check {
     let n = s.particle_estimate();
+    if n == u64::MAX {
+        // The estimate saturated: the real count is unknown, only that it is over the limit,
+        // so say that rather than print u64::MAX as if it were the count.
+        return Err((
+            "spacing",
+            format!(
+                "the scene asks for more than {MAX_PARTICLES} particles (too many to count), which would need more than {:.1} GiB; at most {MAX_PARTICLES} are allowed",
+                MAX_PARTICLES as f64 * BYTES_PER_PARTICLE as f64 / (1u64 << 30) as f64
+            ),
+        ));
+    }
     if n > MAX_PARTICLES {
         return Err((
             "spacing",
