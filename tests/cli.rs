@@ -163,28 +163,56 @@ fn an_adaptive_run_ends_by_time_and_writes_its_snapshots() {
 }
 
 #[test]
-fn a_scene_checkpoints_cannot_save_is_refused_before_the_run() {
+fn an_obstacle_scene_checkpoints_and_resumes_from_the_command_line() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("obstacle");
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/dambreak_obstacle.ron");
-    let run = sph()
-        .args([
-            scene.to_str().unwrap(),
-            "--quiet",
-            "--checkpoint-every",
-            "50",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(run.status.code(), Some(2));
-    assert!(
-        String::from_utf8_lossy(&run.stderr).contains("cannot checkpoint"),
-        "{run:?}"
+    let run = |out: &Path, extra: &[&str]| {
+        sph()
+            .arg(scene.to_str().unwrap())
+            .args([
+                "--quiet",
+                "--set",
+                "snapshots=[Seconds(0.04)]",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let (full, part) = (dir.path().join("full"), dir.path().join("part"));
+    let a = run(&full, &["--set", "end=Seconds(0.04)"]);
+    assert_eq!(a.status.code(), Some(0), "{a:?}");
+    let b = run(
+        &part,
+        &["--set", "end=Seconds(0.02)", "--checkpoint-every", "50"],
     );
-    assert!(
-        !out.join("timeseries.csv").exists(),
-        "refused before computing anything"
+    assert_eq!(b.status.code(), Some(0), "{b:?}");
+    let ck = part.join("checkpoint.sphck");
+    let c = run(
+        &part,
+        &[
+            "--set",
+            "end=Seconds(0.04)",
+            "--resume",
+            ck.to_str().unwrap(),
+        ],
     );
+    assert_eq!(c.status.code(), Some(0), "{c:?}");
+    // (timeseries.csv of the resumed run keeps the first run's row at its end, 0.02 s.)
+    let vtu: Vec<String> = std::fs::read_dir(&full)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("particles_") && n.ends_with(".vtu"))
+        .collect();
+    assert_eq!(vtu.len(), 1, "{vtu:?}");
+    for f in [vtu[0].as_str(), "gauges.csv"] {
+        let (x, y) = (full.join(f), part.join(f));
+        assert_eq!(
+            std::fs::read(&x).unwrap(),
+            std::fs::read(&y).unwrap(),
+            "{f}"
+        );
+    }
 }

@@ -127,7 +127,10 @@ fn no_module_imports_one_that_imports_it_back() {
         .keys()
         .filter(|m| reachable(&g, m).contains(*m))
         .map(|m| {
-            let back: Vec<&String> = g[m].iter().filter(|d| reachable(&g, d).contains(m)).collect();
+            let back: Vec<&String> = g[m]
+                .iter()
+                .filter(|d| reachable(&g, d).contains(m))
+                .collect();
             format!("src/{} ↔ {back:?}", m.replace("::", "/"))
         })
         .collect();
@@ -165,7 +168,11 @@ fn each_layer_imports_only_the_layers_below_it() {
     let wrong: Vec<String> = g
         .iter()
         .filter(|(m, _)| m.starts_with("numerics"))
-        .flat_map(|(m, d)| d.iter().filter(|d| d.starts_with("output")).map(move |d| format!("{m} → {d}")))
+        .flat_map(|(m, d)| {
+            d.iter()
+                .filter(|d| d.starts_with("output"))
+                .map(move |d| format!("{m} → {d}"))
+        })
         .collect();
     assert!(wrong.is_empty(), "numerics imports output: {wrong:?}");
 }

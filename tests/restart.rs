@@ -74,6 +74,54 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
 }
 
 #[test]
+fn verlet_and_adaptive_step_runs_resume_bit_identically() {
+    // A split between two of Verlet's Euler steps: the history of the step before is needed.
+    for sets in [
+        &["integrator=Verlet(50)"][..],
+        &["time_stepping=Adaptive(0.2)"][..],
+        &["integrator=Verlet(7)", "time_stepping=Adaptive(0.3)"][..],
+    ] {
+        let s = scene(sets);
+        let ((ha, ba), (hc, bc)) = straight_and_resumed(&s, 237, 500);
+        assert_eq!(ha, hc, "{sets:?}: state hash after resume");
+        assert_eq!(ba, bc, "{sets:?}: every saved bit");
+    }
+}
+
+#[test]
+fn an_obstacle_scene_resumes_bit_identically_with_the_same_loads() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/dambreak_obstacle.ron");
+    let s = load(&path, &["end=Seconds(0.05)".to_string()])
+        .unwrap()
+        .scene;
+    let ((ha, ba), (hc, bc)) = straight_and_resumed(&s, 150, 400);
+    assert_eq!(ha, hc, "state hash after resume");
+    assert_eq!(ba, bc, "every saved bit, the obstacles' members included");
+    // The loads sum over the members in their saved order.
+    let loads = |split: Option<u64>| {
+        let mut a = sim_of(&s);
+        let ck = split.map(|k| {
+            steps(&mut a, k);
+            capture(&mut a.world, &s, DriverState::default()).unwrap()
+        });
+        let mut a = match ck {
+            Some(ck) => Simulation {
+                world: restore(&SphApp::new(), &s, &ck).unwrap(),
+            },
+            None => a,
+        };
+        let done = a.clock().step;
+        steps(&mut a, 400 - done);
+        a.world
+            .resource::<sph_ecs::systems::obstacles::ObstacleLoads>()
+            .clone()
+    };
+    let (straight, resumed) = (loads(None), loads(Some(150)));
+    assert!(straight.force.iter().any(|f| f.length() > 0.0), "no load");
+    assert_eq!(straight, resumed);
+}
+
+#[test]
 fn resume_is_exact_after_particles_were_dropped() {
     // A tight speed limit with the Drop action removes fast front particles as they appear, which
     // reorders the particle table (a despawn moves the last row into the hole).

@@ -52,11 +52,12 @@ fn step_and_stage_run_in_the_required_order() {
             })
             .collect()
     };
-    // Debug builds add unregistered finiteness checks (closures) between the sets.
+    // Debug builds add unregistered finiteness checks (closures) between the sets; bevy adds
+    // sync points after systems with commands.
     let registered = |order: &[String]| -> Vec<String> {
         order
             .iter()
-            .filter(|s| !s.contains("closure"))
+            .filter(|s| !s.contains("closure") && *s != "apply_deferred")
             .map(|s| sph_ecs::plugins::api::short_name(s))
             .collect()
     };

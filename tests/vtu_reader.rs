@@ -5,10 +5,10 @@
 use std::path::Path;
 
 use glam::DVec2;
-use sph_ecs::components::Kind;
+use sph_ecs::app::simulation::Simulation;
+use sph_ecs::ecs::components::Kind;
 use sph_ecs::output::{Snapshot, vtk::write_vtu};
 use sph_ecs::scene::load;
-use sph_ecs::simulation::Simulation;
 use vtkio::model::{Attribute, CellType, DataSet, Piece, UnstructuredGridPiece, VertexNumbers};
 use vtkio::{IOBuffer, Vtk};
 

@@ -14,7 +14,6 @@ use std::sync::Arc;
 
 use crate::app::install::create_schedules;
 use crate::app::setup::build_base;
-use crate::app::simulation::Simulation;
 use crate::app::state::{ParticleState, StateField};
 use crate::numerics::kernels::{BuiltinKernels, Kernel, KernelList, KernelVisitor, kernel_name};
 use crate::numerics::pair_term::PairTerm;
@@ -139,13 +138,6 @@ impl<Ks: KernelList, X: PairTerm> SphApp<Ks, X> {
     pub fn add_particle_state<C: StateField + Copy + Default>(mut self) -> Self {
         self.state.add::<C>();
         self
-    }
-
-    /// A ready-to-step simulation of `scene`.
-    pub fn simulation(&self, scene: &Scene) -> Result<Simulation, AppError> {
-        Ok(Simulation {
-            world: self.build_world(scene)?,
-        })
     }
 
     /// The built-in group with this app's edits applied.
