@@ -216,3 +216,37 @@ fn an_obstacle_scene_checkpoints_and_resumes_from_the_command_line() {
         );
     }
 }
+
+#[test]
+fn a_still_tank_has_no_surge_front_and_force_says_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tank");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/still_tank.ron");
+    let run = || {
+        sph()
+            .arg(scene.to_str().unwrap())
+            .args([
+                "--set",
+                "end=Seconds(0.01)",
+                "--set",
+                "snapshots=[Seconds(0.01)]",
+            ])
+            .args(["--force", "--out", out.to_str().unwrap()])
+            .output()
+            .unwrap()
+    };
+    assert!(run().status.success());
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    assert!(csv.starts_with("t_s,tn,e_kin_J_per_m"), "{csv}");
+    assert!(
+        !out.join("front.png").exists(),
+        "no front figure for a still tank"
+    );
+    // A second forced run removes the first one's files and says so once.
+    let again = run();
+    assert!(again.status.success());
+    let err = String::from_utf8_lossy(&again.stderr);
+    let notes: Vec<&str> = err.lines().filter(|l| l.contains("removed")).collect();
+    assert_eq!(notes.len(), 1, "{err}");
+    assert!(notes[0].contains("files of an earlier run"), "{err}");
+}

@@ -11,23 +11,23 @@ use crate::output::diagnostics::Sample;
 pub const HEADER: &str =
     "t_s,tn,front_m,column_height_m,e_kin_J_per_m,e_pot_J_per_m,max_speed_m_per_s,rho_min,rho_max";
 
-/// Writes all rows to `path`.
-pub fn write_series(path: &Path, rows: &[Sample]) -> io::Result<()> {
+/// The columns without the surge front's two, for flows where a front means nothing.
+pub const HEADER_NO_FRONT: &str =
+    "t_s,tn,e_kin_J_per_m,e_pot_J_per_m,max_speed_m_per_s,rho_min,rho_max";
+
+/// Writes all rows to `path`; `front` keeps the surge front and column height columns.
+pub fn write_series(path: &Path, rows: &[Sample], front: bool) -> io::Result<()> {
     write_atomic(path, |w| {
-        writeln!(w, "{HEADER}")?;
+        writeln!(w, "{}", if front { HEADER } else { HEADER_NO_FRONT })?;
         for r in rows {
+            write!(w, "{:.8},{:.6},", r.t, r.tn)?;
+            if front {
+                write!(w, "{:.6},{:.6},", r.front, r.column_height)?;
+            }
             writeln!(
                 w,
-                "{:.8},{:.6},{:.6},{:.6},{:.8e},{:.8e},{:.6},{:.4},{:.4}",
-                r.t,
-                r.tn,
-                r.front,
-                r.column_height,
-                r.e_kin,
-                r.e_pot,
-                r.max_speed,
-                r.rho_min,
-                r.rho_max
+                "{:.8e},{:.8e},{:.6},{:.4},{:.4}",
+                r.e_kin, r.e_pot, r.max_speed, r.rho_min, r.rho_max
             )?;
         }
         Ok(())

@@ -516,6 +516,12 @@ fn offset_of(text: &str, line: usize, col: usize) -> usize {
 }
 
 impl Scene {
+    /// Whether a surge front means something here: gravity, and a column narrower than the tank
+    /// that can spread along it (not a still tank, not a periodic box).
+    pub fn has_surge_front(&self) -> bool {
+        self.gravity > 0.0 && !self.periodic.x && self.column.width < self.tank.length
+    }
+
     /// sqrt(g/H), 1/s: converts between seconds and the dimensionless time.
     pub fn time_rate(&self) -> f64 {
         (self.gravity / self.column.height).sqrt()
