@@ -26,8 +26,8 @@ pub const EXIT_INTERRUPTED: i32 = 130;
 pub struct Cli {
     /// The scene file (RON), for example scenes/dambreak.ron.
     pub scene: PathBuf,
-    /// Output folder [default: out/<scene name>/].
-    #[arg(long)]
+    /// Output folder (default: `out/` and the scene's name).
+    #[arg(long, help = "Output folder [default: out/<scene name>/]")]
     pub out: Option<PathBuf>,
     /// Worker threads [default: all cores].
     #[arg(long)]

@@ -1,10 +1,20 @@
 //! sph-ecs: free-surface Smoothed Particle Hydrodynamics on bevy_ecs.
 //!
-//! Where things live: particle state in [`components`], run parameters in [`resources`], the
-//! case file in [`scene`], the world's construction in [`setup`], the ordered systems in
-//! [`schedule`] and [`systems`] (one file per stage: density, ghosts, free surface, momentum,
-//! integrate), kernels in [`kernels`], the equation of state in [`eos`], neighbour search in
-//! [`neighbours`], measurements in [`diagnostics`], files in [`output`].
+//! The modules are layers, each importing only those below it (tests/layers.rs checks it):
+//!
+//! | layer | module | what lives there |
+//! |---|---|---|
+//! | 1 scene data | [`scene`] | the RON case file, its checks, health settings, shapes |
+//! | 2 ECS vocabulary | [`ecs`] | components, resources, set labels, run conditions, the plan |
+//! | 3 numerics, output | [`numerics`], [`output`] | kernels, EOS, pair terms, cell grid, solver arrays; VTU, CSV, PNG, diagnostics |
+//! | 4 systems | [`systems`] | one file per stage: density, ghosts, free surface, interactions, integrate, … |
+//! | 5 plugins | [`plugins`] | the plugin API and one built-in plugin per concern |
+//! | 6 app | [`app`] | `SphApp`, world building, the driver, checkpoints |
+//! | 7 CLI | [`cli`] | the command line (`SphApp::run_cli`) |
+//!
+//! Tools on top: [`validate`] (known-answer flows), [`perf`] (benchmark scenes), [`testing`]
+//! (tiny worlds for unit tests). docs/ARCHITECTURE.md walks through one step and the extension
+//! points.
 
 pub mod app;
 pub mod cli;

@@ -91,9 +91,12 @@ fn verlet_and_adaptive_step_runs_resume_bit_identically() {
 #[test]
 fn an_obstacle_scene_resumes_bit_identically_with_the_same_loads() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/dambreak_obstacle.ron");
-    let s = load(&path, &["end=Seconds(0.05)".to_string()])
-        .unwrap()
-        .scene;
+    // The obstacle right of the column, so the water loads it within the test's steps.
+    let sets = [
+        "end=Seconds(0.05)",
+        "obstacles=[Rectangle(x: 0.16, y: 0.0, width: 0.024, height: 0.048)]",
+    ];
+    let s = load(&path, &sets.map(String::from)).unwrap().scene;
     let ((ha, ba), (hc, bc)) = straight_and_resumed(&s, 150, 400);
     assert_eq!(ha, hc, "state hash after resume");
     assert_eq!(ba, bc, "every saved bit, the obstacles' members included");

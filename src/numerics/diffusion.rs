@@ -14,6 +14,8 @@ pub trait DiffusionTerm: Copy + Send + Sync + 'static {
     /// Builds the term from the run's parameters.
     fn new(params: &SimParams) -> Self;
     /// Contribution of fluid neighbour b to dρ_a/dt (both fluid; the caller masks the rest).
+    // Scalars, not a struct, so the separate density loop inlines it without building one.
+    #[allow(clippy::too_many_arguments)]
     fn pair(
         &self,
         rho_a: f64,

@@ -13,6 +13,8 @@ pub trait ViscousTerm: Copy + Send + Sync + 'static {
     /// Builds the term from the run's parameters.
     fn new(params: &SimParams) -> Self;
     /// Contribution of b to du_a/dt; `fluid_b` is 1 for a fluid neighbour, 0 for a wall or ghost.
+    // Scalars, not a struct, so the separate momentum loop inlines it without building one.
+    #[allow(clippy::too_many_arguments)]
     fn pair(
         &self,
         m_b: f64,
@@ -59,6 +61,7 @@ impl Laminar {
     }
 
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn term(
         &self,
         m_b: f64,

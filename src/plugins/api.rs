@@ -177,7 +177,7 @@ pub fn short_name(full: &str) -> String {
     };
     let params = params.strip_suffix('>').unwrap_or(params);
     let flat: Vec<&str> = params
-        .split(|c| matches!(c, ',' | '(' | ')'))
+        .split([',', '(', ')'])
         .map(str::trim)
         .filter(|p| !p.is_empty())
         .collect();

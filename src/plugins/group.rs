@@ -19,7 +19,7 @@ pub struct PluginGroup {
 
 impl PluginGroup {
     /// Adds a plugin at the end.
-    pub fn add(mut self, plugin: impl SphPlugin + 'static) -> Self {
+    pub fn with(mut self, plugin: impl SphPlugin + 'static) -> Self {
         self.plugins.push(Box::new(plugin));
         self
     }
@@ -57,15 +57,15 @@ impl PluginGroup {
 /// periodic, obstacles, gauges (the last three build nothing for a scene without them).
 pub fn builtin_plugins<K: Kernel, X: PairTerm>(extra: X) -> PluginGroup {
     PluginGroup::default()
-        .add(NeighboursPlugin)
-        .add(DensityPlugin)
-        .add(GhostsPlugin::<K>::default())
-        .add(FreeSurfacePlugin)
-        .add(MomentumPlugin::<K, X>::new(extra))
-        .add(IntegratorPlugin)
-        .add(HealthPlugin)
-        .add(WritebackPlugin)
-        .add(PeriodicPlugin)
-        .add(ObstaclesPlugin)
-        .add(GaugesPlugin)
+        .with(NeighboursPlugin)
+        .with(DensityPlugin)
+        .with(GhostsPlugin::<K>::default())
+        .with(FreeSurfacePlugin)
+        .with(MomentumPlugin::<K, X>::new(extra))
+        .with(IntegratorPlugin)
+        .with(HealthPlugin)
+        .with(WritebackPlugin)
+        .with(PeriodicPlugin)
+        .with(ObstaclesPlugin)
+        .with(GaugesPlugin)
 }

@@ -113,7 +113,7 @@ pub fn sample_gauges(
     loads: Option<Res<ObstacleLoads>>,
     mut log: ResMut<GaugeLog>,
 ) {
-    if clock.step % log.every.max(1) != 0 {
+    if !clock.step.is_multiple_of(log.every.max(1)) {
         return;
     }
     let k = &*kernel.0;

@@ -198,7 +198,7 @@ pub fn verlet(
         Integrator::Verlet { euler_every } => euler_every.max(1) as u64,
         _ => 1,
     };
-    let euler = clock.step % every == 0;
+    let euler = clock.step.is_multiple_of(every);
     verlet_stage(&mut arrays, &mut hist, ts.dt, params.rho0, euler);
     advance_clock(&mut clock, &mut ts, &arrays);
 }

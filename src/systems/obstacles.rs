@@ -70,6 +70,7 @@ pub fn obstacle_loads(
 /// Spawns the obstacles' particles; returns the (wall, ghost) counts. `ghosts` says whether the
 /// scene uses the paper's boundary (ghost layers inside) or wall-particle layers; `state` gives
 /// the initial density and pressure at a point (hydrostatic under the water).
+#[allow(clippy::too_many_arguments)]
 pub fn spawn_obstacles(
     world: &mut World,
     shapes: &[Shape],

@@ -45,7 +45,7 @@ impl CheckpointPolicy {
     pub fn due(&self, k: u64, k0: u64, done: bool, resumed_here: bool) -> bool {
         match self.every {
             _ if resumed_here && !done => false,
-            Some(CheckpointEvery::Steps(n)) => done || (k % n == 0 && k != k0),
+            Some(CheckpointEvery::Steps(n)) => done || (k.is_multiple_of(n) && k != k0),
             Some(CheckpointEvery::WallSeconds(s)) => {
                 done || self.since.elapsed().as_secs_f64() >= s
             }

@@ -268,7 +268,7 @@ impl<'a> Stepper<'a> {
                 say(format!("note: dropped a particle: {d}"));
             }
             k += 1;
-            if k % 50 == 0 {
+            if k.is_multiple_of(50) {
                 self.bar.set_position(k);
                 let tn = self.sim.params().tn(self.sim.clock().time);
                 self.bar.set_message(format!("tn = {tn:.3}"));
@@ -284,7 +284,7 @@ impl<'a> Stepper<'a> {
         if fixed && k > self.scene.step_count() {
             return Ok(());
         }
-        let want_sample = k % self.scene.output_every as u64 == 0 || done;
+        let want_sample = k.is_multiple_of(self.scene.output_every as u64) || done;
         let want_snap = self.snaps.take_due(k, self.sim.clock().time);
         if want_sample || want_snap {
             let snap = self.sim.snapshot();
@@ -349,7 +349,7 @@ impl<'a> Stepper<'a> {
             .and_then(|_| write_gauges(sim, &self.opts.out));
         match written {
             Ok(()) => RunError::Unstable {
-                failure,
+                failure: Box::new(failure),
                 snapshot: path,
                 last_good,
                 last_good_time: good.time,

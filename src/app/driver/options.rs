@@ -89,7 +89,7 @@ pub enum RunError {
     )]
     Unstable {
         /// What failed.
-        failure: Failure,
+        failure: Box<Failure>,
         /// The snapshot written of the failed state.
         snapshot: PathBuf,
         /// The snapshot written of the state after the last step that passed the checks.

@@ -88,18 +88,17 @@ pub fn prepare_out_dir(dir: &Path, force: bool) -> Result<(), RunError> {
             dir.display()
         ))
     })?;
-    if !force {
-        if let Some(f) = RESULT_FILES
+    if !force
+        && let Some(f) = RESULT_FILES
             .iter()
             .map(|f| dir.join(f))
             .find(|p| p.exists())
-        {
-            return Err(RunError::Input(format!(
-                "{} already holds results ({}): pass --force to overwrite them, or --out another folder",
-                dir.display(),
-                f.display()
-            )));
-        }
+    {
+        return Err(RunError::Input(format!(
+            "{} already holds results ({}): pass --force to overwrite them, or --out another folder",
+            dir.display(),
+            f.display()
+        )));
     }
     let probe = dir.join(".sph-ecs-write-test");
     std::fs::write(&probe, b"")
