@@ -19,7 +19,7 @@ use crate::numerics::kernels::{BuiltinKernels, Kernel, KernelList, KernelVisitor
 use crate::numerics::pair_term::PairTerm;
 use crate::plugins::api::{BuildingPlugin, SphPlugin};
 use crate::plugins::group::{PluginGroup, builtin_plugins};
-use crate::scene::Scene;
+use crate::scene::{Boundary, Scene};
 
 /// Why a world could not be built for a scene.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -31,6 +31,20 @@ pub enum AppError {
         name: String,
         /// The names the program has, comma-separated.
         known: String,
+    },
+    /// The walls are thinner than the kernel's support (the scene checks only against 2h).
+    #[error(
+        "the kernel `{kernel}` reaches {support:.2} l0, so the walls need at least {need} layers of particles (`boundary` has {layers})"
+    )]
+    WallsTooThin {
+        /// The kernel's name.
+        kernel: &'static str,
+        /// Its support in spacings.
+        support: f64,
+        /// Layers needed.
+        need: u32,
+        /// Layers the scene has.
+        layers: u32,
     },
     /// A plugin to leave out or replace is not in the built-in group.
     #[error("no built-in plugin is named `{0}` (they are: {1})")]
@@ -175,6 +189,7 @@ struct Build<'a, Ks: KernelList, X: PairTerm> {
 impl<Ks: KernelList, X: PairTerm> KernelVisitor for Build<'_, Ks, X> {
     type Out = Result<World, AppError>;
     fn visit<K: Kernel>(self) -> Self::Out {
+        check_walls::<K>(self.scene)?;
         let group = self.app.group::<K>()?;
         let mut world = build_base::<K>(self.scene);
         create_schedules(&mut world);
@@ -188,6 +203,24 @@ impl<Ks: KernelList, X: PairTerm> KernelVisitor for Build<'_, Ks, X> {
         world.remove_resource::<BuildingPlugin>();
         Ok(world)
     }
+}
+
+/// Refuses walls thinner than the kernel's support, which would cut the wall sum short.
+fn check_walls<K: Kernel>(scene: &Scene) -> Result<(), AppError> {
+    let layers = scene.boundary.layers();
+    let support = K::new(scene.h()).support() / scene.spacing;
+    // Ghost rows count the wall line itself; the scene's own check asks ceil(2h/l0) rows.
+    let need = (support - 1e-9).ceil() as u32
+        + u32::from(matches!(scene.boundary, Boundary::GhostRows(_)));
+    if layers == 0 || layers >= need {
+        return Ok(());
+    }
+    Err(AppError::WallsTooThin {
+        kernel: K::NAME,
+        support,
+        need,
+        layers,
+    })
 }
 
 impl<Ks: KernelList, X: PairTerm> WorldFactory for SphApp<Ks, X> {
