@@ -92,78 +92,13 @@ fn cli_main(app: &dyn WorldFactory, args: impl IntoIterator<Item = std::ffi::OsS
         }
     };
     if cli.plan {
-        let sim = match Simulation::from_app(app, &loaded.scene) {
-            Ok(s) => s,
-            Err(e) => {
-                eprintln!("error: {e}");
-                return EXIT_INPUT;
-            }
-        };
-        let info = sim.info();
-        println!(
-            "scene {} ({}): {} particles ({} fluid, {} wall, {} ghost)",
-            loaded.scene.name,
-            cli.scene.display(),
-            info.total(),
-            info.fluid,
-            info.wall,
-            info.ghost
-        );
-        print!("{}", sim.plan());
-        return 0;
+        return print_plan(app, &cli, &loaded);
     }
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = cli.threads {
-        if n == 0 {
-            eprintln!("error: --threads must be at least 1");
-            return EXIT_INPUT;
-        }
-        builder = builder.num_threads(n);
-    }
-    let pool = match builder.build() {
+    let pool = match thread_pool(cli.threads) {
         Ok(p) => p,
-        Err(e) => {
-            eprintln!("error: cannot start the thread pool: {e}");
-            return 1;
-        }
+        Err(code) => return code,
     };
-    let reference = cli.reference.clone().or_else(|| {
-        loaded
-            .scene
-            .reference_data
-            .as_deref()
-            .map(|p| loaded.resolve(p))
-    });
-    // The first Ctrl-C asks the run to stop after the current step with a snapshot and a
-    // checkpoint; a second one exits at once (every file is written atomically, so nothing is
-    // left half-written).
-    let interrupt = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupt.clone();
-        if let Err(e) = ctrlc::set_handler(move || {
-            if flag.swap(true, Ordering::SeqCst) {
-                std::process::exit(EXIT_INTERRUPTED);
-            }
-            eprintln!(
-                "\ninterrupt: finishing the step, then writing a snapshot and a checkpoint (Ctrl-C again to quit now)"
-            );
-        }) {
-            eprintln!("note: Ctrl-C will not save a checkpoint: {e}");
-        }
-    }
-    let opts = RunOptions {
-        out: cli
-            .out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("out").join(&loaded.scene.name)),
-        quiet: cli.quiet,
-        progress: true,
-        reference,
-        force: cli.force,
-        checkpoint_every: cli.checkpoint_every,
-        resume: cli.resume.clone(),
-        interrupt: Some(interrupt),
-    };
+    let opts = run_options(&cli, &loaded);
     match pool.install(|| run(app, &loaded, &opts)) {
         Ok(_) => 0,
         Err(e) => {
@@ -176,4 +111,86 @@ fn cli_main(app: &dyn WorldFactory, args: impl IntoIterator<Item = std::ffi::OsS
             }
         }
     }
+}
+
+/// `--plan`: the particle counts and the ordered systems; nothing runs.
+fn print_plan(app: &dyn WorldFactory, cli: &Cli, loaded: &scene::LoadedScene) -> i32 {
+    let sim = match Simulation::from_app(app, &loaded.scene) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    let info = sim.info();
+    println!(
+        "scene {} ({}): {} particles ({} fluid, {} wall, {} ghost)",
+        loaded.scene.name,
+        cli.scene.display(),
+        info.total(),
+        info.fluid,
+        info.wall,
+        info.ghost
+    );
+    print!("{}", sim.plan());
+    0
+}
+
+/// The worker pool `--threads` asks for; the exit code on an error.
+fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, i32> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if n == 0 {
+            eprintln!("error: --threads must be at least 1");
+            return Err(EXIT_INPUT);
+        }
+        builder = builder.num_threads(n);
+    }
+    builder.build().map_err(|e| {
+        eprintln!("error: cannot start the thread pool: {e}");
+        1
+    })
+}
+
+/// The run's options from the arguments, with the Ctrl-C handler installed.
+fn run_options(cli: &Cli, loaded: &scene::LoadedScene) -> RunOptions {
+    let reference = cli.reference.clone().or_else(|| {
+        loaded
+            .scene
+            .reference_data
+            .as_deref()
+            .map(|p| loaded.resolve(p))
+    });
+    RunOptions {
+        out: cli
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out").join(&loaded.scene.name)),
+        quiet: cli.quiet,
+        progress: true,
+        reference,
+        force: cli.force,
+        checkpoint_every: cli.checkpoint_every,
+        resume: cli.resume.clone(),
+        interrupt: Some(interrupt_flag()),
+    }
+}
+
+/// The first Ctrl-C asks the run to stop after the current step with a snapshot and a
+/// checkpoint; a second one exits at once (every file is written atomically, so nothing is
+/// left half-written).
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let flag = interrupt.clone();
+    if let Err(e) = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(EXIT_INTERRUPTED);
+        }
+        eprintln!(
+            "\ninterrupt: finishing the step, then writing a snapshot and a checkpoint (Ctrl-C again to quit now)"
+        );
+    }) {
+        eprintln!("note: Ctrl-C will not save a checkpoint: {e}");
+    }
+    interrupt
 }

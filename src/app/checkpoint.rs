@@ -1,15 +1,18 @@
 //! Checkpoints: the whole state between two steps, saved exactly and restored so that a resumed
 //! run is bit-identical to an uninterrupted one.
 //!
-//! Between steps the state is the particle components, their `GhostOf` links and the clock (the
-//! solver arrays and the integrator's start-of-step copies are rebuilt every step). The
+//! Between steps the state is the particle components the [`ParticleState`] registry lists
+//! (built-in and a program's own), their `GhostOf` links, the clock, the solver layout and the
+//! resources that carry state between steps (adaptive Δt, Verlet history, obstacle members;
+//! the solver arrays and the integrator's start-of-step copies are rebuilt every step). The
 //! neighbour gather sorts particles by cell with a stable sort over the query's iteration order,
 //! and sums within a cell follow that order, so a restored world must iterate its particles in
 //! the same order: particles are saved in query order and re-inserted in that order.
 //!
 //! The file is little-endian binary: a magic, a format version, the scene's physics fingerprint,
-//! the clock, the particles (every `f64` as its bits), the driver's state (time series, snapshot
-//! list), and a 64-bit FNV-1a checksum of everything before it. Files are written atomically.
+//! the clock, the names of the saved fields, the particles (each its fields' bytes, every `f64` as
+//! its bits), the resources, the driver's state (time series, snapshot list), and a 64-bit
+//! FNV-1a checksum of everything before it. Files are written atomically.
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -523,24 +526,8 @@ impl Checkpoint {
         Self::parse_body(&mut r).map_err(corrupt)
     }
 
-    fn parse_body(r: &mut Reader) -> Result<Checkpoint, String> {
-        let program = r.str()?;
-        let fingerprint = r.str()?;
-        let clock = SimClock {
-            step: r.u64()?,
-            time: r.f64()?,
-        };
-        let info = SetupInfo {
-            fluid: r.u64()? as usize,
-            wall: r.u64()? as usize,
-            ghost: r.u64()? as usize,
-            mass: r.f64()?,
-        };
-        let dropped = r.u64()?;
-        let nfields = r.count(8)?;
-        let fields = (0..nfields)
-            .map(|_| r.str())
-            .collect::<Result<Vec<_>, _>>()?;
+    /// The particle records.
+    fn parse_particles(r: &mut Reader) -> Result<Vec<ParticleRecord>, String> {
         let n = r.count(PARTICLE_BYTES)?;
         let mut particles = Vec::with_capacity(n);
         for i in 0..n {
@@ -563,8 +550,11 @@ impl Checkpoint {
                 pos_build,
             });
         }
-        let len = r.count(1)?;
-        let resources = r.take(len)?.to_vec();
+        Ok(particles)
+    }
+
+    /// The driver's time-series rows.
+    fn parse_samples(r: &mut Reader) -> Result<Vec<Sample>, String> {
         let ns = r.count(SAMPLE_BYTES)?;
         let mut samples = Vec::with_capacity(ns);
         for _ in 0..ns {
@@ -584,6 +574,31 @@ impl Checkpoint {
                 rho_max: v[8],
             });
         }
+        Ok(samples)
+    }
+
+    fn parse_body(r: &mut Reader) -> Result<Checkpoint, String> {
+        let program = r.str()?;
+        let fingerprint = r.str()?;
+        let clock = SimClock {
+            step: r.u64()?,
+            time: r.f64()?,
+        };
+        let info = SetupInfo {
+            fluid: r.u64()? as usize,
+            wall: r.u64()? as usize,
+            ghost: r.u64()? as usize,
+            mass: r.f64()?,
+        };
+        let dropped = r.u64()?;
+        let nfields = r.count(8)?;
+        let fields = (0..nfields)
+            .map(|_| r.str())
+            .collect::<Result<Vec<_>, _>>()?;
+        let particles = Self::parse_particles(r)?;
+        let len = r.count(1)?;
+        let resources = r.take(len)?.to_vec();
+        let samples = Self::parse_samples(r)?;
         let nf = r.count(16)?;
         let mut series = Vec::with_capacity(nf);
         for _ in 0..nf {

@@ -190,7 +190,46 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams, mass: f
         };
         (Density(rho), Pressure(eos.pressure(rho)))
     };
+    let n_fluid = spawn_fluid(world, s, &eos, mass, &state);
+    let nl = (s.tank.length / l0).round() as i64;
+    let nh = (s.tank.height / l0).round() as i64;
+    let (mut n_wall, mut n_ghost) = match s.boundary {
+        Boundary::NoWalls => (0, 0),
+        Boundary::GhostRows(rows) => {
+            spawn_ghost_walls(world, nl, nh, rows as i64, l0, mass, &state)
+        }
+        Boundary::Dynamic(layers) | Boundary::Adami(layers) => {
+            (spawn_layer_walls(world, s, layers, mass, &state), 0)
+        }
+    };
+    if !s.obstacles.is_empty() {
+        let (w, g) = spawn_scene_obstacles(world, s, mass, &state);
+        n_wall += w;
+        n_ghost += g;
+    }
+    if !s.gauges.is_empty() || !s.obstacles.is_empty() {
+        world.insert_resource(crate::systems::gauges::GaugeLog {
+            gauges: s.gauges.clone(),
+            obstacles: s.obstacles.len(),
+            every: s.output_every as u64,
+            rows: Vec::new(),
+        });
+    }
+    SetupInfo {
+        fluid: n_fluid,
+        wall: n_wall,
+        ghost: n_ghost,
+        mass,
+    }
+}
 
+/// The density and pressure of the start at a point.
+type StartState<'a> = dyn Fn(DVec2) -> (Density, Pressure) + 'a;
+
+/// The fluid lattice of the column (cells an obstacle blocks left out), still or with the
+/// Taylor–Green field; returns the count.
+fn spawn_fluid(world: &mut World, s: &Scene, eos: &Tait, mass: f64, state: &StartState) -> usize {
+    let l0 = s.spacing;
     let (nx, ny) = s.column_cells();
     let mut fluid = Vec::with_capacity((nx * ny) as usize);
     for j in 0..ny {
@@ -218,87 +257,81 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams, mass: f
             fluid.push((Kind::Fluid, Position(x), Velocity(u), rho, p, Mass(mass)));
         }
     }
-    let n_fluid = fluid.len();
+    let n = fluid.len();
     world.spawn_batch(fluid);
+    n
+}
 
+/// Dynamic or Adami walls: `layers` layers of wall particles; returns the count.
+fn spawn_layer_walls(
+    world: &mut World,
+    s: &Scene,
+    layers: u32,
+    mass: f64,
+    state: &StartState,
+) -> usize {
+    let l0 = s.spacing;
     let nl = (s.tank.length / l0).round() as i64;
     let nh = (s.tank.height / l0).round() as i64;
-    let (n_wall, n_ghost) = match s.boundary {
-        Boundary::NoWalls => (0, 0),
-        Boundary::GhostRows(rows) => {
-            spawn_ghost_walls(world, nl, nh, rows as i64, l0, mass, &state)
-        }
-        Boundary::Dynamic(layers) | Boundary::Adami(layers) => {
-            // Layer k sits at (k + ½) l0 outside the wall line, so the wall line lies halfway
-            // between the fluid and the first layer, at x = 0, y = 0 and x = length (and
-            // y = height with a ceiling). A periodic direction has no walls across it, and the
-            // walls along it span exactly one period, so their images continue them.
-            let (px, py) = (s.periodic.x, s.periodic.y);
-            let mut walls = Vec::new();
-            for k in 0..layers as i64 {
-                let off = (k as f64 + 0.5) * l0;
-                let (i0, i1) = if px { (0, nl - 1) } else { (-(k + 1), nl + k) };
-                if !py {
-                    for i in i0..=i1 {
-                        walls.push(DVec2::new((i as f64 + 0.5) * l0, -off));
-                        if s.ceiling {
-                            walls.push(DVec2::new((i as f64 + 0.5) * l0, s.tank.height + off));
-                        }
-                    }
-                }
-                if !px {
-                    for j in 0..nh {
-                        let y = (j as f64 + 0.5) * l0;
-                        walls.push(DVec2::new(-off, y));
-                        walls.push(DVec2::new(s.tank.length + off, y));
-                    }
+    // Layer k sits at (k + ½) l0 outside the wall line, so the wall line lies halfway
+    // between the fluid and the first layer, at x = 0, y = 0 and x = length (and
+    // y = height with a ceiling). A periodic direction has no walls across it, and the
+    // walls along it span exactly one period, so their images continue them.
+    let (px, py) = (s.periodic.x, s.periodic.y);
+    let mut walls = Vec::new();
+    for k in 0..layers as i64 {
+        let off = (k as f64 + 0.5) * l0;
+        let (i0, i1) = if px { (0, nl - 1) } else { (-(k + 1), nl + k) };
+        if !py {
+            for i in i0..=i1 {
+                walls.push(DVec2::new((i as f64 + 0.5) * l0, -off));
+                if s.ceiling {
+                    walls.push(DVec2::new((i as f64 + 0.5) * l0, s.tank.height + off));
                 }
             }
-            let n = walls.len();
-            world.spawn_batch(walls.into_iter().map(|x| {
-                let (rho, p) = state(x);
-                (Kind::Wall, Position(x), rho, p, Mass(mass))
-            }));
-            (n, 0)
         }
+        if !px {
+            for j in 0..nh {
+                let y = (j as f64 + 0.5) * l0;
+                walls.push(DVec2::new(-off, y));
+                walls.push(DVec2::new(s.tank.length + off, y));
+            }
+        }
+    }
+    let n = walls.len();
+    world.spawn_batch(walls.into_iter().map(|x| {
+        let (rho, p) = state(x);
+        (Kind::Wall, Position(x), rho, p, Mass(mass))
+    }));
+    n
+}
+
+/// The scene's obstacles, with the walls' kind of layers; returns the (wall, ghost) counts.
+fn spawn_scene_obstacles(
+    world: &mut World,
+    s: &Scene,
+    mass: f64,
+    state: &StartState,
+) -> (usize, usize) {
+    let l0 = s.spacing;
+    let ghosts = matches!(s.boundary, Boundary::GhostRows(_));
+    let layers = match s.boundary {
+        Boundary::NoWalls => (2.0 * s.h_ratio).ceil() as u32,
+        b => b.layers(),
     };
-    let (mut n_wall, mut n_ghost) = (n_wall, n_ghost);
-    if !s.obstacles.is_empty() {
-        let ghosts = matches!(s.boundary, Boundary::GhostRows(_));
-        let layers = match s.boundary {
-            Boundary::NoWalls => (2.0 * s.h_ratio).ceil() as u32,
-            b => b.layers(),
-        };
-        let (w, g) = crate::systems::obstacles::spawn_obstacles(
-            world,
-            &s.obstacles,
-            l0,
-            layers,
-            ghosts,
-            mass,
-            &state,
-            &|x: DVec2| {
-                s.boundary == Boundary::NoWalls
-                    || (x.y >= 0.5 * l0 && x.x >= 0.5 * l0 && x.x <= s.tank.length - 0.5 * l0)
-            },
-        );
-        n_wall += w;
-        n_ghost += g;
-    }
-    if !s.gauges.is_empty() || !s.obstacles.is_empty() {
-        world.insert_resource(crate::systems::gauges::GaugeLog {
-            gauges: s.gauges.clone(),
-            obstacles: s.obstacles.len(),
-            every: s.output_every as u64,
-            rows: Vec::new(),
-        });
-    }
-    SetupInfo {
-        fluid: n_fluid,
-        wall: n_wall,
-        ghost: n_ghost,
+    crate::systems::obstacles::spawn_obstacles(
+        world,
+        &s.obstacles,
+        l0,
+        layers,
+        ghosts,
         mass,
-    }
+        state,
+        &|x: DVec2| {
+            s.boundary == Boundary::NoWalls
+                || (x.y >= 0.5 * l0 && x.x >= 0.5 * l0 && x.x <= s.tank.length - 0.5 * l0)
+        },
+    )
 }
 
 /// The paper's walls: particles on the wall lines and `rows` rows of ghosts behind them.
