@@ -34,13 +34,6 @@ pub enum RunWhen {
     AdaptiveDt,
     /// Walls are no-slip.
     NoSlip,
-    /// Density diffusion and a viscous term are on or off exactly as given.
-    Pairs {
-        /// A density-diffusion term is on.
-        diffusion: bool,
-        /// A viscous term is on.
-        viscous: bool,
-    },
     /// The scene names this optional feature in its `features` list.
     Feature(&'static str),
 }
@@ -60,9 +53,6 @@ impl RunWhen {
             RunWhen::FreeSurface => f.free_surface,
             RunWhen::AdaptiveDt => f.adaptive_dt,
             RunWhen::NoSlip => f.no_slip,
-            RunWhen::Pairs { diffusion, viscous } => {
-                f.diffusion == diffusion && f.viscosity == viscous
-            }
             RunWhen::Feature(name) => named.has(name),
         }
     }
@@ -83,12 +73,6 @@ impl RunWhen {
             RunWhen::FreeSurface => "free_surface: Off",
             RunWhen::AdaptiveDt => "time_stepping: Fixed",
             RunWhen::NoSlip => "slip walls (no_slip: false)",
-            RunWhen::Pairs { diffusion, viscous } => match (diffusion, viscous) {
-                (false, false) => "the scene has density diffusion or a viscous term",
-                (false, true) => "the scene has density diffusion, or no viscous term",
-                (true, false) => "the scene has a viscous term, or no density diffusion",
-                (true, true) => "no density diffusion, or no viscous term (μ = 0, or α = 0)",
-            },
             RunWhen::Feature(_) => "the feature is not in the scene's `features` list",
         }
     }
