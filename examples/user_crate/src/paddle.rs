@@ -87,7 +87,13 @@ impl SphPlugin for PaddlePlugin {
             world.entity_mut(e).insert(PaddleStart(x0));
         }
         let note = "user: obstacle 0 moves as a piston, x0 + A sin(ωt)";
-        add_system(world, StepSystems::First, move_paddle, RunWhen::Always, note);
+        add_system(
+            world,
+            StepSystems::First,
+            move_paddle,
+            RunWhen::Always,
+            note,
+        );
     }
 }
 
@@ -134,14 +140,21 @@ mod tests {
             .filter(|o| o.0 == 0)
             .count();
         assert!(!starts.is_empty());
-        assert_eq!(starts.len(), obstacle0, "every obstacle-0 particle has a start");
+        assert_eq!(
+            starts.len(),
+            obstacle0,
+            "every obstacle-0 particle has a start"
+        );
         for _ in 0..100 {
             sim.step().unwrap();
         }
         // The last step moved the paddle to its place at that step's start.
         let t = sim.clock().time - sim.params().dt;
         let (dx, v) = (STROKE.offset(t), STROKE.velocity(t));
-        assert!(dx.x.abs() > 0.4 * STROKE.amplitude, "a visible stroke: {dx:?} at {t} s");
+        assert!(
+            dx.x.abs() > 0.4 * STROKE.amplitude,
+            "a visible stroke: {dx:?} at {t} s"
+        );
         for (e, x0) in starts {
             let x = sim.world.get::<Position>(e).unwrap().0;
             let u = sim.world.get::<Velocity>(e).unwrap().0;

@@ -105,7 +105,11 @@ mod tests {
             let r = i as f64 * 0.025 * h;
             let fd = (k.w(r + eps) - k.w(r - eps)) / (2.0 * eps);
             let an = k.grad_factor(r) * r;
-            assert!((fd - an).abs() < 1e-6 * scale, "r/h = {}: {fd} vs {an}", r / h);
+            assert!(
+                (fd - an).abs() < 1e-6 * scale,
+                "r/h = {}: {fd} vs {an}",
+                r / h
+            );
         }
         // The vector gradient is ∂W/∂x_a along r_ab, and finite at r = 0.
         let rab = DVec2::new(0.7 * h, -1.1 * h);

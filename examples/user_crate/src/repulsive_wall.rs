@@ -134,7 +134,11 @@ mod tests {
         // (r0/r)^12 − (r0/r)^4 = 4096 − 16 at r = r0/2, along r_ab = (+gap, 0).
         let expect = d * (4096.0 - 16.0) / gap;
         assert!(push.x > 0.0, "pushed towards the wall: {push:?}");
-        assert!((push.x - expect).abs() < 1e-9 * expect, "{} vs {expect}", push.x);
+        assert!(
+            (push.x - expect).abs() < 1e-9 * expect,
+            "{} vs {expect}",
+            push.x
+        );
         assert_eq!(push.y, 0.0);
         // At and beyond r0 the term adds exactly nothing.
         assert_eq!(push_at(r0), DVec2::ZERO);

@@ -94,7 +94,12 @@ fn a_resumed_run_equals_an_uninterrupted_one_bit_for_bit() {
     assert!(bytes.windows(12).any(|w| w == b"paddle_start"));
     run(
         &part,
-        &["--set", "end=Seconds(0.04)", "--resume", ck.to_str().unwrap()],
+        &[
+            "--set",
+            "end=Seconds(0.04)",
+            "--resume",
+            ck.to_str().unwrap(),
+        ],
     );
     // (timeseries.csv of the resumed run keeps the first run's row at its end, 0.02 s.)
     let vtu = snapshots(&full, ".vtu");
