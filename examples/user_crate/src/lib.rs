@@ -14,10 +14,12 @@ use crate::paddle::{Paddle, PaddlePlugin, PaddleStart};
 use crate::quintic::Quintic;
 use crate::repulsive_wall::RepulsiveWall;
 
-/// The paddle's stroke: 1 cm amplitude, a 0.5 s period (waves 0.37 m long in 0.1 m of water).
+/// The paddle's stroke: 1 cm amplitude, a 0.5 s period (waves 0.37 m long in 0.1 m of water),
+/// reached over the first period.
 pub const STROKE: Paddle = Paddle {
     amplitude: 0.01,
     omega: 2.0 * std::f64::consts::PI / 0.5,
+    ramp: 0.5,
 };
 
 /// The program: the built-in physics plus the quintic kernel, the repulsive walls and the paddle.

@@ -1,6 +1,7 @@
 //! A piston wave maker: the particles of obstacle 0 (a rectangle near the left wall) move
-//! horizontally, x = x0 + A sin(ωt), with the matching velocity A ω cos(ωt) so the solver's
-//! wall terms see the paddle's motion. Like the library's moving-gate example it is a
+//! horizontally, x = x0 + A sin(ωt) (the amplitude optionally ramped up from 0 over the first
+//! `ramp` seconds), with the matching velocity so the solver's wall terms see the paddle's
+//! motion. Like the library's moving-gate example it is a
 //! component-level system in `StepSystems::First`, before the neighbour rebuild copies the
 //! particles to the solver; the paddle stands at its position of the step's start time.
 //!
@@ -31,28 +32,47 @@ impl StateField for PaddleStart {
     }
 }
 
-/// The paddle's stroke: amplitude A (m) and angular frequency ω (rad/s).
+/// The paddle's stroke: amplitude A (m), angular frequency ω (rad/s), and a ramp.
 #[derive(Resource, Clone, Copy, Debug, PartialEq)]
 pub struct Paddle {
     /// Amplitude A, m (the stroke is 2A).
     pub amplitude: f64,
     /// Angular frequency ω, rad/s.
     pub omega: f64,
+    /// Time over which the amplitude grows smoothly from 0 to A, s (0: full stroke at once).
+    /// A sudden start at speed A ω sends a pressure pulse ρ0 C A ω through the water.
+    pub ramp: f64,
 }
 
 impl Paddle {
-    /// Displacement from the start position at time `t` (s), m.
-    pub fn offset(&self, t: f64) -> DVec2 {
-        DVec2::new(self.amplitude * (self.omega * t).sin(), 0.0)
+    /// The amplitude's share s(t) and its rate ds/dt (1/s): smoothstep 3τ² − 2τ³, τ = t/ramp.
+    fn envelope(&self, t: f64) -> (f64, f64) {
+        if t >= self.ramp {
+            return (1.0, 0.0);
+        }
+        let tau = t / self.ramp;
+        (
+            tau * tau * (3.0 - 2.0 * tau),
+            6.0 * tau * (1.0 - tau) / self.ramp,
+        )
     }
 
-    /// Velocity at time `t` (s), m/s.
+    /// Displacement from the start position at time `t` (s), m: A s(t) sin(ωt).
+    pub fn offset(&self, t: f64) -> DVec2 {
+        let (s, _) = self.envelope(t);
+        DVec2::new(self.amplitude * s * (self.omega * t).sin(), 0.0)
+    }
+
+    /// Velocity at time `t` (s), m/s: the rate of [`offset`](Self::offset).
     pub fn velocity(&self, t: f64) -> DVec2 {
-        DVec2::new(self.amplitude * self.omega * (self.omega * t).cos(), 0.0)
+        let (s, ds) = self.envelope(t);
+        let (sin, cos) = (self.omega * t).sin_cos();
+        DVec2::new(self.amplitude * (ds * sin + s * self.omega * cos), 0.0)
     }
 }
 
-/// Puts every paddle particle at x0 + A sin(ωt) with velocity A ω cos(ωt), t the step's start.
+/// Puts every paddle particle at x0 + [`Paddle::offset`] with [`Paddle::velocity`], at the step's
+/// start time.
 pub fn move_paddle(
     paddle: Res<Paddle>,
     clock: Res<SimClock>,
@@ -108,6 +128,7 @@ mod tests {
     const STROKE: Paddle = Paddle {
         amplitude: 0.005,
         omega: 50.0,
+        ramp: 0.0,
     };
 
     /// The tiny tank with a paddle 2 l0 wide standing in its water, on dynamic walls.
@@ -170,5 +191,25 @@ mod tests {
             q.iter(&sim.world)
                 .all(|(k, u)| *k == Kind::Fluid || u.0 == DVec2::ZERO)
         );
+    }
+
+    #[test]
+    fn a_ramped_stroke_starts_at_rest_and_its_velocity_is_the_rate_of_its_offset() {
+        let p = Paddle {
+            ramp: 0.5,
+            ..STROKE
+        };
+        assert_eq!(p.offset(0.0), DVec2::ZERO);
+        assert_eq!(p.velocity(0.0), DVec2::ZERO);
+        let eps = 1e-7;
+        for i in 0..100 {
+            let t = 0.0123 + i as f64 * 0.01;
+            let fd = (p.offset(t + eps) - p.offset(t - eps)) / (2.0 * eps);
+            let v = p.velocity(t);
+            assert!((fd - v).length() < 1e-6, "t = {t}: {fd:?} vs {v:?}");
+        }
+        // After the ramp, the full stroke.
+        assert_eq!(p.offset(0.7), STROKE.offset(0.7));
+        assert_eq!(p.velocity(0.7), STROKE.velocity(0.7));
     }
 }
