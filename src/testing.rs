@@ -53,10 +53,13 @@ impl TinyWorld {
 
     /// The full world of a scene: particles, resources, schedules.
     pub fn from_scene(s: &Scene) -> Self {
+        Self::from_app(&SphApp::new(), s)
+    }
+
+    /// The full world of a scene built by a program's app (its kernels, terms and plugins).
+    pub fn from_app(app: &dyn WorldFactory, s: &Scene) -> Self {
         TinyWorld {
-            world: SphApp::new()
-                .build_world(s)
-                .unwrap_or_else(|e| panic!("{e}")),
+            world: app.build_world(s).unwrap_or_else(|e| panic!("{e}")),
         }
     }
 

@@ -203,7 +203,7 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams, mass: f
         }
     };
     if !s.obstacles.is_empty() {
-        let (w, g) = spawn_scene_obstacles(world, s, mass, &state);
+        let (w, g) = spawn_scene_obstacles(world, s, params.kernel_support, mass, &state);
         n_wall += w;
         n_ghost += g;
     }
@@ -310,13 +310,15 @@ fn spawn_layer_walls(
 fn spawn_scene_obstacles(
     world: &mut World,
     s: &Scene,
+    support: f64,
     mass: f64,
     state: &StartState,
 ) -> (usize, usize) {
     let l0 = s.spacing;
     let ghosts = matches!(s.boundary, Boundary::GhostRows(_));
+    // Without walls, enough layers to cover the kernel's support.
     let layers = match s.boundary {
-        Boundary::NoWalls => (2.0 * s.h_ratio).ceil() as u32,
+        Boundary::NoWalls => (support / l0 - 1e-9).ceil() as u32,
         b => b.layers(),
     };
     crate::systems::obstacles::spawn_obstacles(

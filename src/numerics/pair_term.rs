@@ -9,6 +9,7 @@
 
 use glam::DVec2;
 
+use crate::ecs::resources::SimParams;
 use crate::numerics::solver_arrays::SolverArrays;
 
 /// One neighbour pair (a, b) as the interaction loop sees it.
@@ -48,6 +49,9 @@ pub struct Pair<'a> {
 
 /// A contribution of each neighbour pair to dρ_a/dt and du_a/dt.
 pub trait PairTerm: Clone + Send + Sync + 'static {
+    /// Resolves what depends on the scene (spacing, gravity, depth, …), once per world before
+    /// the first step; the app calls it on its copy of the term. Nothing to do by default.
+    fn init(&mut self, _params: &SimParams) {}
     /// Adds the term of pair `p` to `drho` (kg/m³/s) and `acc` (m/s²). The sums run in slot
     /// order, term after term, so results are bit-identical across thread counts.
     fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2);
@@ -64,6 +68,10 @@ impl PairTerm for () {
 
 /// Two terms, the first added first.
 impl<A: PairTerm, B: PairTerm> PairTerm for (A, B) {
+    fn init(&mut self, params: &SimParams) {
+        self.0.init(params);
+        self.1.init(params);
+    }
     #[inline(always)]
     fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2) {
         self.0.add(p, drho, acc);

@@ -43,8 +43,14 @@ impl<K: Kernel, X: PairTerm> MomentumPlugin<K, X> {
     }
 
     fn register<B: PairTerm>(&self, world: &mut World, builtin: B) {
-        let terms = (builtin, self.extra.clone());
-        let note = format!("continuity + pressure + {}", term_names(&terms));
+        let mut extra = self.extra.clone();
+        extra.init(world.resource::<SimParams>());
+        let terms = (builtin, extra);
+        let note = format!(
+            "{} kernel; continuity + pressure + {}",
+            K::NAME,
+            term_names(&terms)
+        );
         world.insert_resource(PairTerms(terms));
         let sys = interactions::<K, (B, X)>;
         add_system(world, StageSystems::Momentum, sys, RunWhen::Always, note);

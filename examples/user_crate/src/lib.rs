@@ -25,11 +25,9 @@ pub const STROKE: Paddle = Paddle {
 /// The program: the built-in physics plus the quintic kernel, the repulsive walls and the paddle.
 pub fn app() -> SphApp<(Quintic, BuiltinKernels), ((), RepulsiveWall)> {
     // Monaghan's choice for free-surface flows: r0 = l0, D = 5 g H.
-    let wall = RepulsiveWall::new(1.0, 5.0);
     SphApp::new()
         .add_kernel::<Quintic>()
-        .add_pair_term(wall.clone())
-        .add_plugins(wall)
+        .add_pair_term(RepulsiveWall::new(1.0, 5.0))
         .add_plugins(PaddlePlugin(STROKE))
         .add_particle_state::<PaddleStart>()
 }

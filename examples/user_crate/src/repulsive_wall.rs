@@ -8,24 +8,12 @@
 //! and D of the order of the largest squared speed, 5 g H for a wave tank of depth H. It keeps
 //! fluid from leaking through a moving paddle, on top of the walls' pressure.
 //!
-//! A pair term is a value given to `SphApp::add_pair_term` before any scene is read, while r0
-//! and D depend on the scene (l0, g, H). The same value is therefore also a plugin: its `build`
-//! reads the scene's parameters and stores r0 and D in cells the term's copies share.
+//! The term is given to `SphApp::add_pair_term` before any scene is read, relative to the
+//! scene; `PairTerm::init` turns it into r0 and D (m, m²/s²) of the world being built.
 
-use bevy_ecs::prelude::*;
 use glam::DVec2;
 use sph_ecs::ecs::resources::SimParams;
 use sph_ecs::numerics::pair_term::{Pair, PairTerm};
-use sph_ecs::plugins::api::SphPlugin;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
-
-/// r0 (m) and D (m²/s²) of the scene being built, as `f64` bits; 0 until a world is built.
-#[derive(Debug, Default)]
-struct Resolved {
-    r0: AtomicU64,
-    d: AtomicU64,
-}
 
 /// Monaghan's repulsive wall force, its range and strength given relative to the scene.
 #[derive(Clone, Debug)]
@@ -34,7 +22,10 @@ pub struct RepulsiveWall {
     pub range: f64,
     /// D / (g H): the strength in units of g times the water depth.
     pub strength: f64,
-    resolved: Arc<Resolved>,
+    /// r0, m, once resolved for a scene (0 before).
+    r0: f64,
+    /// D, m²/s², once resolved for a scene (0 before).
+    d: f64,
 }
 
 impl RepulsiveWall {
@@ -43,24 +34,29 @@ impl RepulsiveWall {
         RepulsiveWall {
             range,
             strength,
-            resolved: Arc::default(),
+            r0: 0.0,
+            d: 0.0,
         }
     }
 
-    /// r0 (m) and D (m²/s²) of the last world built; 0 before one is.
+    /// r0 (m) and D (m²/s²) once resolved for a scene; 0 before.
     pub fn constants(&self) -> (f64, f64) {
-        let get = |a: &AtomicU64| f64::from_bits(a.load(Ordering::Relaxed));
-        (get(&self.resolved.r0), get(&self.resolved.d))
+        (self.r0, self.d)
     }
 }
 
 impl PairTerm for RepulsiveWall {
+    fn init(&mut self, p: &SimParams) {
+        self.r0 = self.range * p.spacing;
+        self.d = self.strength * (-p.gravity.y).max(0.0) * p.depth;
+    }
+
     #[inline(always)]
     fn add(&self, p: &Pair, _drho: &mut f64, acc: &mut DVec2) {
         if p.fluid_b != 0.0 {
             return;
         }
-        let (r0, d) = self.constants();
+        let (r0, d) = (self.r0, self.d);
         if p.r >= r0 || p.r == 0.0 {
             return;
         }
@@ -72,22 +68,6 @@ impl PairTerm for RepulsiveWall {
 
     fn names(&self, out: &mut Vec<&'static str>) {
         out.push("repulsive wall (Monaghan 1994)");
-    }
-}
-
-impl SphPlugin for RepulsiveWall {
-    fn name(&self) -> &'static str {
-        "repulsive wall"
-    }
-
-    /// Resolves r0 and D for the scene. Every copy of the term shares them, so one app must not
-    /// build worlds of scenes with other l0, g or H at the same time on two threads.
-    fn build(&self, world: &mut World) {
-        let p = world.resource::<SimParams>();
-        let r0 = self.range * p.spacing;
-        let d = self.strength * (-p.gravity.y).max(0.0) * p.depth;
-        self.resolved.r0.store(r0.to_bits(), Ordering::Relaxed);
-        self.resolved.d.store(d.to_bits(), Ordering::Relaxed);
     }
 }
 
@@ -105,13 +85,13 @@ mod tests {
     fn push_at(gap: f64) -> DVec2 {
         let scene = TinyWorld::scene(&["viscosity=0.0", "free_surface=Off"]);
         let mut w = TinyWorld::empty(&scene);
-        let wall = RepulsiveWall::new(1.0, 5.0);
-        w.add_plugin(&wall);
         let x = DVec2::new(0.05, 0.05);
         let a = w.spawn(Kind::Fluid, x, DVec2::ZERO, 1000.0);
         w.spawn(Kind::Wall, x - DVec2::new(gap, 0.0), DVec2::ZERO, 1000.0);
         w.gather();
         let params = w.world.resource::<SimParams>().clone();
+        let mut wall = RepulsiveWall::new(1.0, 5.0);
+        wall.init(&params);
         let mut acc = |with: bool| {
             let mut arrays = w.world.resource_mut::<SolverArrays>();
             if with {
@@ -149,13 +129,13 @@ mod tests {
     fn fluid_neighbours_feel_no_wall_force() {
         let scene = TinyWorld::scene(&["viscosity=0.0", "free_surface=Off"]);
         let mut w = TinyWorld::empty(&scene);
-        let wall = RepulsiveWall::new(1.0, 5.0);
-        w.add_plugin(&wall);
         let x = DVec2::new(0.05, 0.05);
         w.spawn(Kind::Fluid, x, DVec2::ZERO, 1000.0);
         w.spawn(Kind::Fluid, x + DVec2::new(0.004, 0.0), DVec2::ZERO, 1000.0);
         w.gather();
         let params = w.world.resource::<SimParams>().clone();
+        let mut wall = RepulsiveWall::new(1.0, 5.0);
+        wall.init(&params);
         let mut arrays = w.world.resource_mut::<SolverArrays>();
         interactions_stage::<CubicSpline, _>(&mut arrays, &params, &wall);
         let with = arrays.acc.clone();
