@@ -7,7 +7,7 @@
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
@@ -240,6 +240,7 @@ fn stages(args: &Args) -> Result<()> {
     Ok(())
 }
 
+/// Runs the mode the arguments ask for: one child measurement, the stage times or the table.
 fn main() -> Result<()> {
     let args = Args::parse();
     if let Some(c) = &args.child {
@@ -248,10 +249,64 @@ fn main() -> Result<()> {
     if args.stages {
         return stages(&args);
     }
+    scaling(&args)
+}
+
+/// The scaling table: measures every size on every thread count, prints the table and writes
+/// scaling.csv and scaling.png.
+fn scaling(args: &Args) -> Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let exe = std::env::current_exe()?;
+    print_header(args.repeat.max(1));
     let mut rows = Vec::new();
+    let mut ranges = Vec::new();
+    for size in &args.sizes {
+        for (row, range) in measure_size(&exe, size, args)? {
+            rows.push(row);
+            ranges.push(range);
+        }
+    }
+    let csv_path = write_csv(&args.out, &rows, &ranges)?;
+    let png = write_png(&args.out, &rows)?;
+    println!("wrote {} and {}", csv_path.display(), png.display());
+    Ok(())
+}
+
+/// Measures one size `repeat` times on each thread count; prints and returns each count's
+/// median row with the range of its throughput.
+fn measure_size(exe: &Path, size: &str, args: &Args) -> Result<Vec<(Row, (f64, f64))>> {
+    let per_side = per_side_for(parse_count(size)?);
+    let mut runs: Vec<Vec<Row>> = args.threads.iter().map(|_| Vec::new()).collect();
+    // Interleaved, so a drift of the machine's speed falls on every thread count alike.
+    for _ in 0..args.repeat.max(1) {
+        for (k, &threads) in args.threads.iter().enumerate() {
+            runs[k].push(measure(exe, per_side, threads, args, size)?);
+        }
+    }
+    let mut one_thread: Option<f64> = None;
+    let mut medians = Vec::new();
+    for (k, mut measured) in runs.into_iter().enumerate() {
+        measured.sort_by(|a, b| a.evals_per_s().total_cmp(&b.evals_per_s()));
+        let (lo, hi) = (
+            measured[0].evals_per_s(),
+            measured[measured.len() - 1].evals_per_s(),
+        );
+        let row = measured.swap_remove(measured.len() / 2);
+        if args.threads[k] == 1 {
+            one_thread = Some(row.evals_per_s());
+        }
+        let speedup = one_thread.map_or(String::from("-"), |b| {
+            format!("{:.2}", row.evals_per_s() / b)
+        });
+        print_row(&row, &speedup, (lo, hi));
+        medians.push((row, (lo, hi)));
+    }
+    Ok(medians)
+}
+
+/// Prints the table's column headings.
+fn print_header(repeat: usize) {
     println!(
         "{:>9} {:>9} {:>7} {:>6} {:>14} {:>12} {:>11} {:>10} {:>8} {:>8}   (range of {} runs)",
         "fluid",
@@ -264,55 +319,35 @@ fn main() -> Result<()> {
         "peak MiB",
         "B/part",
         "speedup",
-        args.repeat.max(1)
+        repeat
     );
-    let mut ranges = Vec::new();
-    for size in &args.sizes {
-        let per_side = per_side_for(parse_count(size)?);
-        let mut runs: Vec<Vec<Row>> = args.threads.iter().map(|_| Vec::new()).collect();
-        for _ in 0..args.repeat.max(1) {
-            for (k, &threads) in args.threads.iter().enumerate() {
-                runs[k].push(measure(&exe, per_side, threads, &args, size)?);
-            }
-        }
-        let mut one_thread: Option<f64> = None;
-        for (k, mut measured) in runs.into_iter().enumerate() {
-            measured.sort_by(|a, b| a.evals_per_s().total_cmp(&b.evals_per_s()));
-            let (lo, hi) = (
-                measured[0].evals_per_s(),
-                measured[measured.len() - 1].evals_per_s(),
-            );
-            let row = measured.swap_remove(measured.len() / 2);
-            if args.threads[k] == 1 {
-                one_thread = Some(row.evals_per_s());
-            }
-            let speedup = one_thread.map_or(String::from("-"), |b| {
-                format!("{:.2}", row.evals_per_s() / b)
-            });
-            println!(
-                "{:>9} {:>9} {:>7} {:>6} {:>14.4e} {:>12.1} {:>11.1} {:>10.1} {:>8.0} {:>8}   ({:.2e}..{:.2e})",
-                row.fluid,
-                row.particles,
-                row.threads,
-                row.steps,
-                row.evals_per_s(),
-                row.ns_per_eval(),
-                row.ns_per_fluid_eval(),
-                row.peak_rss as f64 / (1 << 20) as f64,
-                row.bytes_per_particle(),
-                speedup,
-                lo,
-                hi
-            );
-            rows.push(row);
-            ranges.push((lo, hi));
-        }
-    }
+}
 
+/// Prints one row of the table.
+fn print_row(row: &Row, speedup: &str, (lo, hi): (f64, f64)) {
+    println!(
+        "{:>9} {:>9} {:>7} {:>6} {:>14.4e} {:>12.1} {:>11.1} {:>10.1} {:>8.0} {:>8}   ({:.2e}..{:.2e})",
+        row.fluid,
+        row.particles,
+        row.threads,
+        row.steps,
+        row.evals_per_s(),
+        row.ns_per_eval(),
+        row.ns_per_fluid_eval(),
+        row.peak_rss as f64 / (1 << 20) as f64,
+        row.bytes_per_particle(),
+        speedup,
+        lo,
+        hi
+    );
+}
+
+/// Writes `out/scaling.csv`, one line per row with its throughput range; returns its path.
+fn write_csv(out: &Path, rows: &[Row], ranges: &[(f64, f64)]) -> Result<PathBuf> {
     let mut csv = String::from(
         "fluid,particles,threads,steps,seconds,particle_evals_per_s,ns_per_particle_eval,peak_rss_bytes,bytes_per_particle,min_evals_per_s,max_evals_per_s,ns_per_fluid_eval\n",
     );
-    for (r, (lo, hi)) in rows.iter().zip(&ranges) {
+    for (r, (lo, hi)) in rows.iter().zip(ranges) {
         csv.push_str(&format!(
             "{},{},{},{},{:.6},{:.6e},{:.3},{},{:.1},{lo:.6e},{hi:.6e},{:.3}\n",
             r.fluid,
@@ -327,9 +362,14 @@ fn main() -> Result<()> {
             r.ns_per_fluid_eval()
         ));
     }
-    let csv_path = args.out.join("scaling.csv");
+    let csv_path = out.join("scaling.csv");
     std::fs::write(&csv_path, csv)?;
+    Ok(csv_path)
+}
 
+/// Draws `out/scaling.png`, ns per particle-evaluation against particles with one line per
+/// thread count; returns its path.
+fn write_png(out: &Path, rows: &[Row]) -> Result<PathBuf> {
     let mut threads: Vec<usize> = rows.iter().map(|r| r.threads).collect();
     threads.dedup();
     threads.sort_unstable();
@@ -353,7 +393,7 @@ fn main() -> Result<()> {
             style: SeriesStyle::Line,
         })
         .collect();
-    let png = args.out.join("scaling.png");
+    let png = out.join("scaling.png");
     plot_xy(
         &png,
         "sph-ecs dam break, cubic spline h = 1.4 l0: cost per particle-evaluation",
@@ -363,6 +403,5 @@ fn main() -> Result<()> {
         true,
         true,
     )?;
-    println!("wrote {} and {}", csv_path.display(), png.display());
-    Ok(())
+    Ok(png)
 }
