@@ -114,7 +114,7 @@ fn plan_says_why_systems_are_skipped() {
     assert!(text.contains("skipped  detect_free_surface"), "{text}");
     assert!(
         text.contains(
-            "runs     interactions<CubicSpline> (continuity + pressure + no extra terms)"
+            "runs     interactions<CubicSpline> (cubic spline kernel; continuity + pressure + no extra terms)"
         ),
         "{text}"
     );
@@ -129,7 +129,7 @@ fn plan_says_why_systems_are_skipped() {
     assert!(wet.contains("runs     mirror_ghosts"), "{wet}");
     // One pair pass, monomorphised for the scene's terms, and no other.
     assert!(
-        wet.contains("runs     interactions<CubicSpline, PaperLaminar> (continuity + pressure + laminar (paper eq. 11))"),
+        wet.contains("runs     interactions<CubicSpline, PaperLaminar> (cubic spline kernel; continuity + pressure + laminar (paper eq. 11))"),
         "{wet}"
     );
     assert_eq!(wet.matches("interactions<").count(), 1, "{wet}");
