@@ -30,7 +30,7 @@ use crate::scene::Scene;
 /// The first bytes of every checkpoint.
 pub const MAGIC: &[u8; 8] = b"SPHECKPT";
 /// The format version written; others are refused.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 
 /// Why a checkpoint could not be written or read.
 #[derive(Debug, thiserror::Error)]
@@ -425,7 +425,7 @@ impl<'a> Reader<'a> {
 /// Bytes of one saved particle, at least (links, slot, build position, state length).
 const PARTICLE_BYTES: usize = 4 + 4 + 16 + 8;
 /// Bytes of one saved time-series row.
-const SAMPLE_BYTES: usize = 9 * 8;
+const SAMPLE_BYTES: usize = 10 * 8;
 
 impl Checkpoint {
     /// The file's bytes.
@@ -468,6 +468,7 @@ impl Checkpoint {
                 s.column_height,
                 s.e_kin,
                 s.e_pot,
+                s.e_elastic,
                 s.max_speed,
                 s.rho_min,
                 s.rho_max,
@@ -558,7 +559,7 @@ impl Checkpoint {
         let ns = r.count(SAMPLE_BYTES)?;
         let mut samples = Vec::with_capacity(ns);
         for _ in 0..ns {
-            let mut v = [0.0; 9];
+            let mut v = [0.0; 10];
             for x in &mut v {
                 *x = r.f64()?;
             }
@@ -569,9 +570,10 @@ impl Checkpoint {
                 column_height: v[3],
                 e_kin: v[4],
                 e_pot: v[5],
-                max_speed: v[6],
-                rho_min: v[7],
-                rho_max: v[8],
+                e_elastic: v[6],
+                max_speed: v[7],
+                rho_min: v[8],
+                rho_max: v[9],
             });
         }
         Ok(samples)

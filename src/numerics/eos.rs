@@ -40,6 +40,17 @@ impl Tait {
         self.rho0 * (1.0 + p / self.b).powf(1.0 / self.gamma)
     }
 
+    /// Elastic energy stored per unit mass at density `rho`, J/kg: the work ∫ p/ρ² dρ from ρ0 to
+    /// ρ with p = B((ρ/ρ0)^γ − 1) + `background` (Pa). For ρ = ρ0(1 + ε) it is c²ε²/2 − p_b ε/ρ0
+    /// to second order; written with `expm1`/`ln_1p` so small ε does not cancel.
+    pub fn elastic_energy(&self, rho: f64, background: f64) -> f64 {
+        let eps = rho / self.rho0 - 1.0;
+        let g1 = self.gamma - 1.0;
+        // B/((γ−1)ρ0) ((1+ε)^(γ−1) − 1) + (B − p_b)(1/ρ − 1/ρ0), with 1/ρ − 1/ρ0 = −ε/(ρ0(1+ε)).
+        let stiff = self.b / (g1 * self.rho0) * (g1 * eps.ln_1p()).exp_m1();
+        stiff - (self.b - background) * eps / (self.rho0 * (1.0 + eps))
+    }
+
     /// Hydrostatic density at `depth` below the free surface under gravity `g`, eq. (18).
     pub fn hydrostatic_density(&self, depth: f64, g: f64) -> f64 {
         self.density(self.rho0 * g * depth.max(0.0))
@@ -49,6 +60,31 @@ impl Tait {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn elastic_energy_is_the_work_of_the_pressure() {
+        let eos = Tait::new(1000.0, 14.0, 7.0);
+        assert_eq!(eos.elastic_energy(1000.0, 0.0), 0.0);
+        // Small compressions: c² ε²/2, from either side.
+        for eps in [1e-6, -1e-6, 1e-4, -1e-4] {
+            let e = eos.elastic_energy(1000.0 * (1.0 + eps), 0.0);
+            let expect = 0.5 * 14.0 * 14.0 * eps * eps;
+            assert!((e - expect).abs() < 1e-3 * expect, "ε = {eps}: {e} vs {expect}");
+        }
+        // A large one against the midpoint sum of p/ρ².
+        for pb in [0.0, 500.0] {
+            let (a, b, n) = (1000.0, 1030.0, 100_000);
+            let d = (b - a) / n as f64;
+            let sum: f64 = (0..n)
+                .map(|i| {
+                    let r = a + (i as f64 + 0.5) * d;
+                    (eos.pressure(r) + pb) / (r * r) * d
+                })
+                .sum();
+            let e = eos.elastic_energy(b, pb);
+            assert!((e - sum).abs() < 1e-8 * sum.abs(), "p_b = {pb}: {e} vs {sum}");
+        }
+    }
 
     #[test]
     fn pressure_zero_at_rest_density() {

@@ -9,11 +9,11 @@ use crate::output::diagnostics::Sample;
 
 /// Column names of the time series, SI units.
 pub const HEADER: &str =
-    "t_s,tn,front_m,column_height_m,e_kin_J_per_m,e_pot_J_per_m,max_speed_m_per_s,rho_min,rho_max";
+    "t_s,tn,front_m,column_height_m,e_kin_J_per_m,e_pot_J_per_m,e_el_J_per_m,max_speed_m_per_s,rho_min,rho_max";
 
 /// The columns without the surge front's two, for flows where a front means nothing.
 pub const HEADER_NO_FRONT: &str =
-    "t_s,tn,e_kin_J_per_m,e_pot_J_per_m,max_speed_m_per_s,rho_min,rho_max";
+    "t_s,tn,e_kin_J_per_m,e_pot_J_per_m,e_el_J_per_m,max_speed_m_per_s,rho_min,rho_max";
 
 /// Writes all rows to `path`; `front` keeps the surge front and column height columns.
 pub fn write_series(path: &Path, rows: &[Sample], front: bool) -> io::Result<()> {
@@ -26,8 +26,8 @@ pub fn write_series(path: &Path, rows: &[Sample], front: bool) -> io::Result<()>
             }
             writeln!(
                 w,
-                "{:.8e},{:.8e},{:.6},{:.4},{:.4}",
-                r.e_kin, r.e_pot, r.max_speed, r.rho_min, r.rho_max
+                "{:.8e},{:.8e},{:.8e},{:.6},{:.4},{:.4}",
+                r.e_kin, r.e_pot, r.e_elastic, r.max_speed, r.rho_min, r.rho_max
             )?;
         }
         Ok(())

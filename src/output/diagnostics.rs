@@ -4,6 +4,7 @@ use glam::DVec2;
 
 use crate::ecs::components::Kind;
 use crate::numerics::cell_grid::CellGrid;
+use crate::numerics::eos::Tait;
 use crate::output::Snapshot;
 
 /// One row of the time series.
@@ -23,6 +24,9 @@ pub struct Sample {
     pub e_kin: f64,
     /// Potential energy of the fluid above y = 0, J per metre of depth.
     pub e_pot: f64,
+    /// Elastic energy of the fluid, Σ m e(ρ) with e the EOS's work per unit mass
+    /// ([`Tait::elastic_energy`]), J per metre of depth (0 where not measured).
+    pub e_elastic: f64,
     /// Largest fluid speed, m/s.
     pub max_speed: f64,
     /// Smallest fluid density, kg/m³.
@@ -65,6 +69,23 @@ pub fn sample(snap: &Snapshot, mass: f64, l0: f64, g: f64) -> Sample {
         s.rho_max = 0.0;
     }
     s
+}
+
+/// The elastic energy stored in the fluid's compression, Σ m e(max(ρ, ρ_floor)), J per metre of
+/// depth, for the run's EOS and background pressure (Pa); `rho_floor` is where the model's
+/// pressure stops following the EOS (the free-surface threshold), 0 for none. Fluid only, like
+/// the other energies.
+pub fn elastic_energy(
+    snap: &Snapshot,
+    mass: f64,
+    eos: &Tait,
+    background: f64,
+    rho_floor: f64,
+) -> f64 {
+    (0..snap.len())
+        .filter(|&i| snap.kind[i] == Kind::Fluid)
+        .map(|i| mass * eos.elastic_energy(snap.density[i].max(rho_floor), background))
+        .sum()
 }
 
 /// For each point, whether another point lies within `radius`.

@@ -13,6 +13,7 @@ pub mod still_tank;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::app::driver::fluid_elastic_energy;
 use crate::app::simulation::Simulation;
 use crate::output::Snapshot;
 use crate::output::diagnostics::{Sample, sample};
@@ -157,8 +158,9 @@ pub fn run_scene(scene: &Scene, label: &str, sample_every: f64, snap_times: &[f6
         let want_snap = snap_steps.contains(&k);
         if k % every == 0 || k == steps || want_snap {
             let snap = sim.snapshot();
-            rec.samples
-                .push(sample(&snap, info.mass, scene.spacing, scene.gravity));
+            let mut row = sample(&snap, info.mass, scene.spacing, scene.gravity);
+            row.e_elastic = fluid_elastic_energy(&snap, info.mass, sim.params());
+            rec.samples.push(row);
             if want_snap {
                 rec.snapshots.push(snap);
             }

@@ -19,7 +19,9 @@ use crate::app::simulation::Simulation;
 use crate::app::sph_app::WorldFactory;
 use crate::ecs::health::{Failure, Health};
 use crate::numerics::solver_arrays::SolverArrays;
-use crate::output::diagnostics::sample;
+use crate::ecs::resources::SimParams;
+use crate::numerics::eos::Tait;
+use crate::output::diagnostics::{elastic_energy, sample};
 use crate::output::vtk;
 use crate::scene::{LoadedScene, Scene};
 use checkpoints::CheckpointPolicy;
@@ -289,8 +291,9 @@ impl<'a> Stepper<'a> {
         if want_sample || want_snap {
             let snap = self.sim.snapshot();
             let s = self.scene;
-            out.samples
-                .push(sample(&snap, out.mass, s.spacing, s.gravity));
+            let mut row = sample(&snap, out.mass, s.spacing, s.gravity);
+            row.e_elastic = fluid_elastic_energy(&snap, out.mass, self.sim.params());
+            out.samples.push(row);
             if want_snap {
                 out.write_snapshot(&snap)?;
                 write_gauges(&self.sim, &self.opts.out)?;
@@ -357,6 +360,17 @@ impl<'a> Stepper<'a> {
             Err(e) => e,
         }
     }
+}
+
+/// The fluid's elastic energy for the run's EOS, J/m. With the paper's free-surface threshold
+/// a particle below β ρ0 has p = 0, so compression work stops there: e is taken at β ρ0.
+pub fn fluid_elastic_energy(snap: &crate::output::Snapshot, mass: f64, p: &SimParams) -> f64 {
+    let eos = Tait {
+        rho0: p.rho0,
+        b: p.tait_b,
+        gamma: p.gamma,
+    };
+    elastic_energy(snap, mass, &eos, p.background_pressure, p.beta * p.rho0)
 }
 
 /// A progress bar on a terminal, hidden otherwise.
