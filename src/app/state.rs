@@ -198,8 +198,20 @@ pub fn writeback_column<C: StateField + Copy + Default>(
 
 fn column_systems<C: StateField + Copy + Default>(world: &mut World) {
     world.init_resource::<Column<C>>();
-    let after = Placement::After("rebuild_neighbours");
     let n = StepSystems::Neighbours;
+    // Gathered once the slots are final: `add_periodic_images` appends images and re-sorts the
+    // arrays after `rebuild_neighbours`, so a column gathered before it is in the old order.
+    let images = world
+        .get_resource::<crate::ecs::plan::Plan>()
+        .is_some_and(|p| {
+            p.in_slot(n.into())
+                .any(|e| e.system == "add_periodic_images")
+        });
+    let after = Placement::After(if images {
+        "add_periodic_images"
+    } else {
+        "rebuild_neighbours"
+    });
     add_system_at(
         world,
         n,
