@@ -1,7 +1,8 @@
 //! Second-reader checks of the layered refactor: each test settles one suspicion.
 
 use bevy_ecs::prelude::*;
-
+use glam::DVec2;
+use sph_ecs::app::checkpoint::{Checkpoint, DriverState, capture, restore, state_hash};
 use sph_ecs::app::simulation::Simulation;
 use sph_ecs::app::sph_app::SphApp;
 use sph_ecs::app::state::{StateField, load_f64, save_f64};
@@ -69,5 +70,85 @@ fn a_user_column_survives_steps_with_periodic_images() {
         0,
         "{wrong} of {} particles lost their own Tag",
         tags.len()
+    );
+}
+
+fn sim_with_health(s: &sph_ecs::scene::Scene) -> Simulation {
+    let mut sim = Simulation::new(s);
+    sim.world.insert_resource(s.health.clone());
+    sim
+}
+
+/// Shuffles storage, warms up, makes the particle in the first or last slot too fast so the
+/// next step drops it, checkpoints right after that step, and compares 20 more steps straight and resumed.
+fn drop_then_resume(pick_last: bool, seed: u64, warm: usize) -> (u64, u64, u64) {
+    let s = TinyWorld::scene(&[
+        "gravity=0.0",
+        "sound_speed=Fixed(10.0)",
+        "boundary=NoWalls",
+        "health=(max_speed: 0.05, action: Drop(1.0))",
+    ]);
+    let mut a = sim_with_health(&s);
+    // Storage order no longer follows space, as after a mixed flow: a despawn then moves a
+    // particle from elsewhere into the hole.
+    sph_ecs::perf::shuffle_fluid_storage(&mut a, seed);
+    for _ in 0..warm {
+        a.step().unwrap();
+    }
+    let victim = {
+        let arr = a
+            .world
+            .resource::<sph_ecs::numerics::solver_arrays::SolverArrays>();
+        let s = if pick_last { arr.len() - 1 } else { 0 };
+        assert_eq!(arr.kind[s], Kind::Fluid);
+        arr.entity[s]
+    };
+    let c = a.params().sound_speed;
+    a.world.get_mut::<Velocity>(victim).unwrap().0 = DVec2::new(0.2 * c, 0.0);
+    a.step().unwrap();
+    let dropped = a
+        .world
+        .resource::<sph_ecs::systems::health::Health>()
+        .dropped;
+    assert_eq!(dropped, 1, "the victim was dropped");
+    assert!(a.world.get_entity(victim).is_err());
+    let ck = capture(&mut a.world, &s, DriverState::default()).unwrap();
+    let ck = Checkpoint::from_bytes(&ck.to_bytes(), "mem").unwrap();
+    let mut b = Simulation {
+        world: restore(&SphApp::new(), &s, &ck).unwrap(),
+    };
+    b.world.insert_resource(s.health.clone());
+    for _ in 0..20 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    (state_hash(&mut a.world), state_hash(&mut b.world), dropped)
+}
+
+#[test]
+fn resume_right_after_a_drop_of_a_particle_in_another_slot_is_exact() {
+    for seed in 1..6 {
+        let (a, b, _) = drop_then_resume(false, seed, 30);
+        assert_eq!(a, b, "seed {seed}");
+    }
+}
+
+/// The dropped particle held the last slot: the survivors' slots are then 0..n-1, which
+/// `restore_layout` takes for a saved layout, while the uninterrupted run re-sorts from storage
+/// order (its arrays still hold n+1 rows).
+#[test]
+fn resume_right_after_a_drop_of_the_particle_in_the_last_slot_is_exact() {
+    let mut bad = Vec::new();
+    for seed in 1..13 {
+        for warm in [1, 30, 120] {
+            let (a, b, _) = drop_then_resume(true, seed, warm);
+            if a != b {
+                bad.push((seed, warm));
+            }
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "resumed state differs for (seed, warm-up) {bad:?}"
     );
 }

@@ -166,6 +166,11 @@ pub fn capture(
         .map(|(i, e)| (*e, i as u32))
         .collect();
     let arrays = world.resource::<SolverArrays>();
+    // The layout is saved only while the arrays hold exactly the particles: after a step that
+    // dropped particles (or with periodic images) the next gather re-sorts from storage order,
+    // and a restored layout would be reused instead even when the survivors' slots happen to
+    // be 0..n (the dropped particle held the last slot).
+    let layout = arrays.len() == order.len();
     let mut particles = Vec::with_capacity(order.len());
     for e in &order {
         let slot = arrays
@@ -173,6 +178,7 @@ pub fn capture(
             .get(e.index_u32() as usize)
             .copied()
             .filter(|&s| (s as usize) < arrays.len() && arrays.entity[s as usize] == *e)
+            .filter(|_| layout)
             .unwrap_or(u32::MAX);
         let pos_build = arrays.build_position(slot as usize).unwrap_or(DVec2::NAN);
         let ghost_of = match world.get::<GhostOf>(*e) {
