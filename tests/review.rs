@@ -152,3 +152,108 @@ fn resume_right_after_a_drop_of_the_particle_in_the_last_slot_is_exact() {
         "resumed state differs for (seed, warm-up) {bad:?}"
     );
 }
+
+/// A damaged checkpoint whose checksum was recomputed (a writer's bug, or a deliberate edit)
+/// must be refused with an error by `from_bytes` or `restore`, never by a panic.
+#[test]
+fn damaged_checkpoints_with_a_valid_checksum_never_panic() {
+    use sph_ecs::app::checkpoint::fnv1a;
+    let s = TinyWorld::scene(&[
+        "integrator=Verlet(7)",
+        "time_stepping=Adaptive(0.3)",
+        "obstacles=[Rectangle(x: 0.06, y: 0.0, width: 0.02, height: 0.03)]",
+    ]);
+    let mut sim = sim_with_health(&s);
+    for _ in 0..5 {
+        sim.step().unwrap();
+    }
+    let good = capture(&mut sim.world, &s, DriverState::default())
+        .unwrap()
+        .to_bytes();
+    let reseal = |mut b: Vec<u8>| {
+        let n = b.len() - 8;
+        let sum = fnv1a(&b[..n]);
+        b[n..].copy_from_slice(&sum.to_le_bytes());
+        b
+    };
+    let app = SphApp::new();
+    let mut panics = Vec::new();
+    let mut accepted = 0;
+    let body = good.len() - 8;
+    let mut positions: Vec<usize> = (8..body).step_by(5).collect();
+    positions.extend(8..200.min(body));
+    for &i in &positions {
+        for x in [0x01u8, 0x80, 0xff] {
+            let mut bad = good.clone();
+            bad[i] ^= x;
+            let bad = reseal(bad);
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                match Checkpoint::from_bytes(&bad, "x") {
+                    Ok(ck) => restore(&app, &s, &ck)
+                        .map(|mut w| {
+                            // A step on the restored world must not panic either.
+                            w.run_schedule(sph_ecs::ecs::sets::SphStep);
+                        })
+                        .is_ok(),
+                    Err(_) => false,
+                }
+            }));
+            match r {
+                Ok(true) => accepted += 1,
+                Ok(false) => {}
+                Err(e) => {
+                    let m = e
+                        .downcast_ref::<String>()
+                        .cloned()
+                        .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+                        .unwrap_or_default();
+                    panics.push(format!("byte {i} ^ {x:#x}: {m}"));
+                }
+            }
+        }
+    }
+    println!("{accepted} damaged files accepted (restored without error)");
+    panics.truncate(20);
+    assert!(panics.is_empty(), "panics:\n{}", panics.join("\n"));
+}
+
+/// Not a pass/fail check of physics: which built-in plugins can be left out without a panic in
+/// build or in a step (a panic names a hidden dependency between plugins).
+#[test]
+fn disabling_any_builtin_plugin_does_not_panic() {
+    let names = [
+        "neighbours",
+        "density",
+        "ghosts",
+        "free surface",
+        "momentum",
+        "integrator",
+        "health",
+        "writeback",
+        "periodic",
+        "obstacles",
+        "gauges",
+    ];
+    let s =
+        TinyWorld::scene(&["obstacles=[Rectangle(x: 0.06, y: 0.0, width: 0.02, height: 0.03)]"]);
+    let mut panics = Vec::new();
+    for n in names {
+        let r = std::panic::catch_unwind(|| {
+            let app = SphApp::new().disable_plugin(n);
+            let mut sim = Simulation::from_app(&app, &s).unwrap();
+            for _ in 0..3 {
+                let _ = sim.step();
+            }
+            let _ = capture(&mut sim.world, &s, DriverState::default());
+        });
+        if let Err(e) = r {
+            let m = e
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default();
+            panics.push(format!("{n}: {m}"));
+        }
+    }
+    assert!(panics.is_empty(), "{}", panics.join("\n"));
+}
