@@ -64,7 +64,8 @@ impl TinyWorld {
     }
 
     /// A world with a scene's resources and schedules but no particles; spawn them by hand.
-    /// Ghost mirroring and the free surface are on whatever the scene says; the rest follows it.
+    /// Ghost mirroring and the free surface are on whatever the scene says; the rest follows it
+    /// (the pair pass is the scene's, chosen when the world is built).
     pub fn empty(s: &Scene) -> Self {
         let mut w = Self::from_scene(s);
         let all: Vec<Entity> = w
@@ -79,6 +80,13 @@ impl TinyWorld {
         (info.fluid, info.wall, info.ghost) = (0, 0, 0);
         let mut f = w.world.resource_mut::<Features>();
         (f.ghosts, f.free_surface) = (true, true);
+        // The scene's obstacles are gone with their particles.
+        if let Some(mut set) = w
+            .world
+            .get_resource_mut::<crate::systems::obstacles::ObstacleSet>()
+        {
+            set.members.iter_mut().for_each(Vec::clear);
+        }
         w
     }
 

@@ -191,3 +191,28 @@ fn force_eval_gives_a_stage_its_time_and_step() {
     assert_eq!((seen[2].0, seen[2].1), (Stage::Predictor, t1));
     assert_eq!(seen[3], (Stage::Corrector, t1 + 0.5 * seen[3].2, seen[3].2));
 }
+
+#[test]
+fn a_checkpoint_resumes_only_into_a_program_with_the_same_systems() {
+    use sph_ecs::app::checkpoint::{CheckpointError, DriverState, capture, restore};
+    struct Extra;
+    fn nothing() {}
+    impl SphPlugin for Extra {
+        fn name(&self) -> &'static str {
+            "extra"
+        }
+        fn build(&self, world: &mut World) {
+            add_system(world, StageSystems::Forces, nothing, RunWhen::Always, "");
+        }
+    }
+    let s = TinyWorld::scene(&[]);
+    let with = SphApp::new().add_plugins(Extra);
+    let mut sim = Simulation::from_app(&with, &s).unwrap();
+    sim.step().unwrap();
+    let ck = capture(&mut sim.world, &s, DriverState::default()).unwrap();
+    assert!(restore(&with, &s, &ck).is_ok());
+    match restore(&SphApp::new(), &s, &ck) {
+        Err(CheckpointError::WrongScene(m)) => assert!(m.contains("nothing"), "{m}"),
+        other => panic!("expected a refusal, got {:?}", other.err()),
+    }
+}

@@ -15,7 +15,12 @@ fn a_hydrostatic_tank_stores_the_elastic_energy_of_its_pressure() {
     let mut sim = Simulation::new(&s);
     let snap = sim.snapshot();
     let e = fluid_elastic_energy(&snap, sim.info().mass, sim.params());
-    let (c, g, h, l) = (s.sound_speed_mps(), s.gravity, s.column.height, s.column.width);
+    let (c, g, h, l) = (
+        s.sound_speed_mps(),
+        s.gravity,
+        s.column.height,
+        s.column.width,
+    );
     let exact = 1000.0 * g * g * l * h * h * h / (6.0 * c * c);
     assert!(
         (e - exact).abs() < 0.05 * exact,

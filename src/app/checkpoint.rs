@@ -22,6 +22,7 @@ use crate::app::sph_app::WorldFactory;
 use crate::app::state::{ParticleState, load_resources, save_resources};
 use crate::ecs::components::*;
 use crate::ecs::health::Health;
+use crate::ecs::plan::Plan;
 use crate::ecs::resources::{SetupInfo, SimClock};
 use crate::numerics::solver_arrays::SolverArrays;
 use crate::output::diagnostics::Sample;
@@ -122,6 +123,23 @@ pub fn fingerprint(scene: &Scene) -> String {
     format!("{s:#?}")
 }
 
+/// The scene's [`fingerprint`] and the program's registered systems, one per line: a checkpoint
+/// resumes only into the same physics run by the same program.
+pub fn world_fingerprint(world: &World, scene: &Scene) -> String {
+    let mut s = fingerprint(scene);
+    if let Some(plan) = world.get_resource::<Plan>() {
+        for e in &plan.entries {
+            s.push_str(&format!(
+                "\nsystem {} in {}: {}",
+                e.system,
+                e.slot.set_name(),
+                e.plugin
+            ));
+        }
+    }
+    s
+}
+
 /// Refuses a world whose particles carry a component the state registry does not save.
 fn check_components(world: &mut World, state: &ParticleState) -> Result<(), CheckpointError> {
     let Some(kind) = world.component_id::<Kind>() else {
@@ -201,7 +219,7 @@ pub fn capture(
     let mut resources = Vec::new();
     save_resources(world, &order, &mut resources);
     Ok(Checkpoint {
-        fingerprint: fingerprint(scene),
+        fingerprint: world_fingerprint(world, scene),
         program: env!("CARGO_PKG_VERSION").to_string(),
         clock: *world.resource::<SimClock>(),
         info: *world.resource::<SetupInfo>(),
@@ -215,12 +233,18 @@ pub fn capture(
 
 /// The first line where two fingerprints differ, for the error message.
 fn first_difference(a: &str, b: &str) -> String {
-    for (x, y) in a.lines().zip(b.lines()) {
-        if x != y {
-            return format!("checkpoint `{}`, scene `{}`", x.trim(), y.trim());
+    let (mut a, mut b) = (a.lines(), b.lines());
+    loop {
+        match (a.next(), b.next()) {
+            (Some(x), Some(y)) if x == y => continue,
+            (Some(x), Some(y)) => {
+                return format!("checkpoint `{}`, now `{}`", x.trim(), y.trim());
+            }
+            (Some(x), None) => return format!("only the checkpoint has `{}`", x.trim()),
+            (None, Some(y)) => return format!("only this run has `{}`", y.trim()),
+            (None, None) => return "the scene's structure differs".to_string(),
         }
     }
-    "the scene's structure differs".to_string()
 }
 
 /// Builds the world of `scene` with `app` (as a fresh run has it) holding the checkpoint's
@@ -281,10 +305,10 @@ fn check_scene(
     ck: &Checkpoint,
     state: &ParticleState,
 ) -> Result<(), CheckpointError> {
-    let fp = fingerprint(scene);
+    let fp = world_fingerprint(world, scene);
     if fp != ck.fingerprint {
         return Err(CheckpointError::WrongScene(format!(
-            "the checkpoint was written for a scene with other physics ({}); only end, snapshots, output_every, name, description, reference_data and health may change on a resume",
+            "the checkpoint was written for other physics, in the scene or in the program's systems ({}); only end, snapshots, output_every, name, description, reference_data and health may change on a resume",
             first_difference(&ck.fingerprint, &fp)
         )));
     }

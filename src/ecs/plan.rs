@@ -105,10 +105,11 @@ pub struct PlanEntry {
     pub id: u32,
 }
 
-/// Every registered system of both schedules, in execution order within each set.
+/// Every registered system of both schedules; [`Plan::in_slot`] gives a set's systems in
+/// execution order.
 #[derive(Resource, Clone, Debug, Default)]
 pub struct Plan {
-    /// Entries, grouped by slot in execution order.
+    /// Entries; within one slot they are in execution order, slots are interleaved as registered.
     pub entries: Vec<PlanEntry>,
 }
 
@@ -116,11 +117,6 @@ impl Plan {
     /// The entries of one slot, in execution order.
     pub fn in_slot(&self, slot: Slot) -> impl Iterator<Item = &PlanEntry> {
         self.entries.iter().filter(move |e| e.slot == slot)
-    }
-
-    /// The systems that run for these features, in order.
-    pub fn running(&self, f: &Features, n: &SceneFeatures) -> Vec<&PlanEntry> {
-        self.entries.iter().filter(|e| e.when.holds(f, n)).collect()
     }
 
     /// A readable plan: every set in order, each system, and for each skipped one why.

@@ -69,7 +69,10 @@ mod tests {
         for eps in [1e-6, -1e-6, 1e-4, -1e-4] {
             let e = eos.elastic_energy(1000.0 * (1.0 + eps), 0.0);
             let expect = 0.5 * 14.0 * 14.0 * eps * eps;
-            assert!((e - expect).abs() < 1e-3 * expect, "ε = {eps}: {e} vs {expect}");
+            assert!(
+                (e - expect).abs() < 1e-3 * expect,
+                "ε = {eps}: {e} vs {expect}"
+            );
         }
         // A large one against the midpoint sum of p/ρ².
         for pb in [0.0, 500.0] {
@@ -82,7 +85,10 @@ mod tests {
                 })
                 .sum();
             let e = eos.elastic_energy(b, pb);
-            assert!((e - sum).abs() < 1e-8 * sum.abs(), "p_b = {pb}: {e} vs {sum}");
+            assert!(
+                (e - sum).abs() < 1e-8 * sum.abs(),
+                "p_b = {pb}: {e} vs {sum}"
+            );
         }
     }
 

@@ -8,8 +8,7 @@ use crate::output::atomic::write_atomic;
 use crate::output::diagnostics::Sample;
 
 /// Column names of the time series, SI units.
-pub const HEADER: &str =
-    "t_s,tn,front_m,column_height_m,e_kin_J_per_m,e_pot_J_per_m,e_el_J_per_m,max_speed_m_per_s,rho_min,rho_max";
+pub const HEADER: &str = "t_s,tn,front_m,column_height_m,e_kin_J_per_m,e_pot_J_per_m,e_el_J_per_m,max_speed_m_per_s,rho_min,rho_max";
 
 /// The columns without the surge front's two, for flows where a front means nothing.
 pub const HEADER_NO_FRONT: &str =
