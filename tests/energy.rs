@@ -1,8 +1,8 @@
 //! The energy budget's elastic part: Σ m e(ρ) of the EOS, written beside the kinetic and
 //! potential energies.
 
-use sph_ecs::app::driver::fluid_elastic_energy;
 use sph_ecs::app::simulation::Simulation;
+use sph_ecs::output::diagnostics::elastic_energy;
 use sph_ecs::scene::load;
 use std::path::Path;
 
@@ -14,7 +14,7 @@ fn a_hydrostatic_tank_stores_the_elastic_energy_of_its_pressure() {
     let s = load(&path, &[]).unwrap().scene;
     let mut sim = Simulation::new(&s);
     let snap = sim.snapshot();
-    let e = fluid_elastic_energy(&snap, sim.info().mass, sim.params());
+    let e = elastic_energy(&snap, sim.info().mass, sim.params());
     let (c, g, h, l) = (
         s.sound_speed_mps(),
         s.gravity,

@@ -55,9 +55,6 @@ pub enum CheckpointError {
         "cannot checkpoint: particles carry the component {0}, which checkpoints do not save (declare it with SphApp::add_particle_state)"
     )]
     UnknownComponent(String),
-    /// The run uses state a checkpoint does not save yet.
-    #[error("cannot checkpoint: {0}")]
-    Unsupported(String),
 }
 
 /// One particle as saved.

@@ -157,10 +157,8 @@ pub fn insert_resources(
     };
     world.insert_resource(integrator);
     world.insert_resource(PhysicsChoice {
-        kernel: s.kernel.clone(),
         diffusion: s.density_diffusion,
         viscous: s.viscous_model,
-        integrator,
     });
     world.insert_resource(SceneFeatures(s.features.iter().cloned().collect()));
 }
@@ -174,11 +172,7 @@ pub fn scene_mass<K: Kernel>(s: &Scene) -> f64 {
 /// `mass` is the particle mass of eq. (17) ([`scene_mass`]).
 pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams, mass: f64) -> SetupInfo {
     let l0 = s.spacing;
-    let eos = Tait {
-        rho0: s.rho0,
-        b: params.tait_b,
-        gamma: s.gamma,
-    };
+    let eos = Tait::of(params);
     let (g, depth) = (s.gravity, s.column.height);
     // Hydrostatic start (18) below the column; still water elsewhere.
     let state = |x: DVec2| {

@@ -15,7 +15,7 @@ use crate::ecs::plan::RunWhen;
 use crate::ecs::resources::TimeStep;
 use crate::ecs::sets::StepSystems;
 use crate::numerics::solver_arrays::SolverArrays;
-use crate::plugins::api::{Placement, add_system, add_system_at};
+use crate::plugins::api::add_system;
 use crate::systems::integrate::VerletHistory;
 use crate::systems::obstacles::ObstacleSet;
 
@@ -198,28 +198,10 @@ pub fn writeback_column<C: StateField + Copy + Default>(
 
 fn column_systems<C: StateField + Copy + Default>(world: &mut World) {
     world.init_resource::<Column<C>>();
+    // Gathered once the slots are final: last in the neighbour set, after every system that
+    // re-sorts or appends (the rebuild, periodic images); the state installs after all plugins.
     let n = StepSystems::Neighbours;
-    // Gathered once the slots are final: `add_periodic_images` appends images and re-sorts the
-    // arrays after `rebuild_neighbours`, so a column gathered before it is in the old order.
-    let images = world
-        .get_resource::<crate::ecs::plan::Plan>()
-        .is_some_and(|p| {
-            p.in_slot(n.into())
-                .any(|e| e.system == "add_periodic_images")
-        });
-    let after = Placement::After(if images {
-        "add_periodic_images"
-    } else {
-        "rebuild_neighbours"
-    });
-    add_system_at(
-        world,
-        n,
-        after,
-        gather_column::<C>,
-        RunWhen::Always,
-        C::NAME,
-    );
+    add_system(world, n, gather_column::<C>, RunWhen::Always, C::NAME);
     let wb = StepSystems::Writeback;
     add_system(world, wb, writeback_column::<C>, RunWhen::Healthy, C::NAME);
 }

@@ -22,12 +22,8 @@ pub enum RunWhen {
     AdamiWalls,
     /// A viscous term is on.
     Viscous,
-    /// No viscous term is on.
-    Inviscid,
     /// A density-diffusion term is on.
     Diffusion,
-    /// No density-diffusion term is on.
-    NoDiffusion,
     /// The free-surface threshold is on.
     FreeSurface,
     /// The time step is adaptive.
@@ -47,9 +43,7 @@ impl RunWhen {
             RunWhen::Ghosts => f.ghosts,
             RunWhen::AdamiWalls => f.adami_walls,
             RunWhen::Viscous => f.viscosity,
-            RunWhen::Inviscid => !f.viscosity,
             RunWhen::Diffusion => f.diffusion,
-            RunWhen::NoDiffusion => !f.diffusion,
             RunWhen::FreeSurface => f.free_surface,
             RunWhen::AdaptiveDt => f.adaptive_dt,
             RunWhen::NoSlip => f.no_slip,
@@ -67,9 +61,7 @@ impl RunWhen {
             }
             RunWhen::AdamiWalls => "the walls are not Adami walls",
             RunWhen::Viscous => "no viscous term (μ = 0, or α = 0)",
-            RunWhen::Inviscid => "the viscous variant runs instead",
             RunWhen::Diffusion => "no density diffusion",
-            RunWhen::NoDiffusion => "the δ-SPH variant runs instead",
             RunWhen::FreeSurface => "free_surface: Off",
             RunWhen::AdaptiveDt => "time_stepping: Fixed",
             RunWhen::NoSlip => "slip walls (no_slip: false)",

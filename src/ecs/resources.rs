@@ -4,7 +4,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use std::collections::BTreeSet;
 
-use crate::scene::{Diffusion, KernelChoice, ViscousModel};
+use crate::scene::{Diffusion, ViscousModel};
 
 /// Physical and numerical parameters, SI units, fixed for a run.
 #[derive(Resource, Clone, Debug)]
@@ -150,17 +150,14 @@ impl Integrator {
     }
 }
 
-/// The physics choices of the scene that select monomorphised systems.
-#[derive(Resource, Clone, Debug, PartialEq)]
+/// The scene's pair-term choices, which select the monomorphised pair pass (the kernel is
+/// resolved to a type by the app, the integrator is its own resource).
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
 pub struct PhysicsChoice {
-    /// Smoothing kernel.
-    pub kernel: KernelChoice,
     /// Density diffusion.
     pub diffusion: Diffusion,
     /// Viscous term.
     pub viscous: ViscousModel,
-    /// Time integrator.
-    pub integrator: Integrator,
 }
 
 /// The optional feature names a scene lists in `features`; run conditions test them.

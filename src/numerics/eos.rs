@@ -1,5 +1,7 @@
 //! Tait equation of state, eqs. (12, 13), and the hydrostatic start, eq. (18).
 
+use crate::ecs::resources::SimParams;
+
 /// Tait EOS p = B((ρ/ρ0)^γ − 1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tait {
@@ -12,6 +14,15 @@ pub struct Tait {
 }
 
 impl Tait {
+    /// The run's EOS, from its parameters.
+    pub fn of(params: &SimParams) -> Self {
+        Tait {
+            rho0: params.rho0,
+            b: params.tait_b,
+            gamma: params.gamma,
+        }
+    }
+
     /// The EOS for sound speed `c` (m/s) and exponent `gamma`.
     pub fn new(rho0: f64, c: f64, gamma: f64) -> Self {
         Tait {

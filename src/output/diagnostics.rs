@@ -3,6 +3,7 @@
 use glam::DVec2;
 
 use crate::ecs::components::Kind;
+use crate::ecs::resources::SimParams;
 use crate::numerics::cell_grid::CellGrid;
 use crate::numerics::eos::Tait;
 use crate::output::Snapshot;
@@ -71,20 +72,15 @@ pub fn sample(snap: &Snapshot, mass: f64, l0: f64, g: f64) -> Sample {
     s
 }
 
-/// The elastic energy stored in the fluid's compression, Σ m e(max(ρ, ρ_floor)), J per metre of
-/// depth, for the run's EOS and background pressure (Pa); `rho_floor` is where the model's
-/// pressure stops following the EOS (the free-surface threshold), 0 for none. Fluid only, like
-/// the other energies.
-pub fn elastic_energy(
-    snap: &Snapshot,
-    mass: f64,
-    eos: &Tait,
-    background: f64,
-    rho_floor: f64,
-) -> f64 {
+/// The elastic energy stored in the fluid's compression, Σ m e(ρ), J per metre of depth, for the
+/// run's EOS and background pressure. Fluid only, like the other energies. With the paper's
+/// free-surface threshold a particle below β ρ0 has p = 0, so compression work stops there: e is
+/// taken at β ρ0.
+pub fn elastic_energy(snap: &Snapshot, mass: f64, params: &SimParams) -> f64 {
+    let (eos, floor) = (Tait::of(params), params.beta * params.rho0);
     (0..snap.len())
         .filter(|&i| snap.kind[i] == Kind::Fluid)
-        .map(|i| mass * eos.elastic_energy(snap.density[i].max(rho_floor), background))
+        .map(|i| mass * eos.elastic_energy(snap.density[i].max(floor), params.background_pressure))
         .sum()
 }
 

@@ -47,7 +47,6 @@ use bevy_ecs::schedule::ScheduleLabel;
 use bevy_ecs::system::ScheduleSystem;
 
 use crate::ecs::plan::{Plan, PlanEntry, RunWhen};
-use crate::ecs::resources::SceneFeatures;
 use crate::ecs::sets::{Registered, Slot, SphStage, SphStep};
 
 /// Adds systems, components and resources to a simulation's world and schedules.
@@ -72,11 +71,6 @@ pub enum Placement {
 /// The plugin whose `build` is running, for the plan's `[plugin]` column.
 #[derive(Resource, Clone, Copy, Debug)]
 pub struct BuildingPlugin(pub &'static str);
-
-/// Run condition: the scene lists `name` in its `features`.
-pub fn feature(name: &'static str) -> impl FnMut(Res<SceneFeatures>) -> bool + Clone {
-    move |f: Res<SceneFeatures>| f.has(name)
-}
 
 /// Adds one system at the end of its set, with its run condition and its plan entry.
 pub fn add_system<M>(

@@ -30,15 +30,15 @@ impl<K: Kernel, X: PairTerm> MomentumPlugin<K, X> {
         }
     }
 
-    /// Registers the pass with the diffusion term `D` (or none) chosen.
-    fn with_diffusion<D: PairTerm>(&self, world: &mut World, d: D) {
-        let (choice, features, params) = resolved(world);
-        let on = features.viscosity;
+    /// Registers the pass with the diffusion term `d` (or none) and the scene's viscous term
+    /// (none when μ = 0 or α = 0).
+    fn with_diffusion<D: PairTerm>(&self, world: &mut World, d: D, params: &SimParams) {
+        let choice = *world.resource::<PhysicsChoice>();
         match choice.viscous {
-            _ if !on => self.register(world, (d, ())),
-            ViscousModel::Laminar => self.register(world, (d, PaperLaminar::new(&params))),
-            ViscousModel::Morris => self.register(world, (d, Morris::new(&params))),
-            ViscousModel::Artificial(_) => self.register(world, (d, Artificial::new(&params))),
+            _ if !world.resource::<Features>().viscosity => self.register(world, (d, ())),
+            ViscousModel::Laminar => self.register(world, (d, PaperLaminar::new(params))),
+            ViscousModel::Morris => self.register(world, (d, Morris::new(params))),
+            ViscousModel::Artificial(_) => self.register(world, (d, Artificial::new(params))),
         }
     }
 
@@ -57,28 +57,19 @@ impl<K: Kernel, X: PairTerm> MomentumPlugin<K, X> {
     }
 }
 
-/// The scene's choices, its features and its parameters.
-fn resolved(world: &World) -> (PhysicsChoice, Features, SimParams) {
-    (
-        world.resource::<PhysicsChoice>().clone(),
-        *world.resource::<Features>(),
-        world.resource::<SimParams>().clone(),
-    )
-}
-
 impl<K: Kernel, X: PairTerm> SphPlugin for MomentumPlugin<K, X> {
     fn name(&self) -> &'static str {
         "momentum"
     }
     fn build(&self, world: &mut World) {
-        let (choice, features, params) = resolved(world);
-        match choice.diffusion {
-            _ if !features.diffusion => self.with_diffusion(world, ()),
-            Diffusion::Off => self.with_diffusion(world, ()),
+        let params = world.resource::<SimParams>().clone();
+        let p = &params;
+        match world.resource::<PhysicsChoice>().diffusion {
+            Diffusion::Off => self.with_diffusion(world, (), p),
             Diffusion::MolteniColagrossi(_) => {
-                self.with_diffusion(world, MolteniColagrossi::new(&params))
+                self.with_diffusion(world, MolteniColagrossi::new(p), p)
             }
-            Diffusion::Fourtakas(_) => self.with_diffusion(world, Fourtakas::new(&params)),
+            Diffusion::Fourtakas(_) => self.with_diffusion(world, Fourtakas::new(p), p),
         }
     }
 }

@@ -58,11 +58,7 @@ pub fn fill_volumes(arrays: &mut SolverArrays) {
 /// The equation of state of the density stage: p = EOS(ρ) (+ the background pressure) on fluid
 /// and wall particles; ghosts are left to the mirror.
 pub fn eos_stage(arrays: &mut SolverArrays, params: &SimParams) {
-    let eos = Tait {
-        rho0: params.rho0,
-        b: params.tait_b,
-        gamma: params.gamma,
-    };
+    let eos = Tait::of(params);
     let SolverArrays { kind, rho, p, .. } = arrays;
     let (kind, rho) = (&kind[..], &rho[..]);
     p.par_iter_mut()

@@ -15,11 +15,7 @@ use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 /// so walls never pull fluid; ρ_w from the inverse EOS. A wall with no fluid near keeps p = 0.
 pub fn wall_pressure_stage<K: Kernel>(arrays: &mut SolverArrays, params: &SimParams) {
     let kernel = K::new(params.h);
-    let eos = Tait {
-        rho0: params.rho0,
-        b: params.tait_b,
-        gamma: params.gamma,
-    };
+    let eos = Tait::of(params);
     let g = params.gravity;
     let a = &*arrays;
     let wall_p: Vec<f64> = (0..a.len())

@@ -13,10 +13,9 @@ pub mod still_tank;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::app::driver::fluid_elastic_energy;
 use crate::app::simulation::Simulation;
 use crate::output::Snapshot;
-use crate::output::diagnostics::{Sample, sample};
+use crate::output::diagnostics::{Sample, elastic_energy, sample};
 use crate::scene::{self, Scene};
 
 /// A named set of physics defaults, stored as a scene file.
@@ -159,7 +158,7 @@ pub fn run_scene(scene: &Scene, label: &str, sample_every: f64, snap_times: &[f6
         if k % every == 0 || k == steps || want_snap {
             let snap = sim.snapshot();
             let mut row = sample(&snap, info.mass, scene.spacing, scene.gravity);
-            row.e_elastic = fluid_elastic_energy(&snap, info.mass, sim.params());
+            row.e_elastic = elastic_energy(&snap, info.mass, sim.params());
             rec.samples.push(row);
             if want_snap {
                 rec.snapshots.push(snap);

@@ -18,8 +18,6 @@ use crate::app::checkpoint::{Checkpoint, CheckpointError, capture, restore};
 use crate::app::simulation::Simulation;
 use crate::app::sph_app::WorldFactory;
 use crate::ecs::health::{Failure, Health};
-use crate::ecs::resources::SimParams;
-use crate::numerics::eos::Tait;
 use crate::numerics::solver_arrays::SolverArrays;
 use crate::output::diagnostics::{elastic_energy, sample};
 use crate::output::vtk;
@@ -292,7 +290,7 @@ impl<'a> Stepper<'a> {
             let snap = self.sim.snapshot();
             let s = self.scene;
             let mut row = sample(&snap, out.mass, s.spacing, s.gravity);
-            row.e_elastic = fluid_elastic_energy(&snap, out.mass, self.sim.params());
+            row.e_elastic = elastic_energy(&snap, out.mass, self.sim.params());
             out.samples.push(row);
             if want_snap {
                 out.write_snapshot(&snap)?;
@@ -360,17 +358,6 @@ impl<'a> Stepper<'a> {
             Err(e) => e,
         }
     }
-}
-
-/// The fluid's elastic energy for the run's EOS, J/m. With the paper's free-surface threshold
-/// a particle below β ρ0 has p = 0, so compression work stops there: e is taken at β ρ0.
-pub fn fluid_elastic_energy(snap: &crate::output::Snapshot, mass: f64, p: &SimParams) -> f64 {
-    let eos = Tait {
-        rho0: p.rho0,
-        b: p.tait_b,
-        gamma: p.gamma,
-    };
-    elastic_energy(snap, mass, &eos, p.background_pressure, p.beta * p.rho0)
 }
 
 /// A progress bar on a terminal, hidden otherwise.
