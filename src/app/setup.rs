@@ -113,6 +113,7 @@ pub fn scene_features(s: &Scene, has_ghosts: bool) -> Features {
         free_surface: matches!(s.free_surface, FreeSurfaceChoice::DensityThreshold(_)),
         adaptive_dt: matches!(s.time_stepping, crate::scene::TimeStepping::Adaptive(_)),
         no_slip: s.no_slip && s.boundary != Boundary::NoWalls,
+        kernel_correction: s.kernel_correction,
     }
 }
 
@@ -159,6 +160,8 @@ pub fn insert_resources(
     world.insert_resource(PhysicsChoice {
         diffusion: s.density_diffusion,
         viscous: s.viscous_model,
+        pressure: s.pressure_term,
+        kernel_correction: s.kernel_correction,
     });
     world.insert_resource(SceneFeatures(s.features.iter().cloned().collect()));
 }

@@ -30,6 +30,8 @@ pub enum RunWhen {
     AdaptiveDt,
     /// Walls are no-slip.
     NoSlip,
+    /// The kernel gradient is renormalised.
+    KernelCorrection,
     /// The scene names this optional feature in its `features` list.
     Feature(&'static str),
 }
@@ -47,6 +49,7 @@ impl RunWhen {
             RunWhen::FreeSurface => f.free_surface,
             RunWhen::AdaptiveDt => f.adaptive_dt,
             RunWhen::NoSlip => f.no_slip,
+            RunWhen::KernelCorrection => f.kernel_correction,
             RunWhen::Feature(name) => named.has(name),
         }
     }
@@ -65,6 +68,7 @@ impl RunWhen {
             RunWhen::FreeSurface => "free_surface: Off",
             RunWhen::AdaptiveDt => "time_stepping: Fixed",
             RunWhen::NoSlip => "slip walls (no_slip: false)",
+            RunWhen::KernelCorrection => "kernel_correction: false",
             RunWhen::Feature(_) => "the feature is not in the scene's `features` list",
         }
     }

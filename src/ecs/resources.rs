@@ -4,7 +4,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use std::collections::BTreeSet;
 
-use crate::scene::{Diffusion, ViscousModel};
+use crate::scene::{Diffusion, PressureTerm, ViscousModel};
 
 /// Physical and numerical parameters, SI units, fixed for a run.
 #[derive(Resource, Clone, Debug)]
@@ -97,6 +97,8 @@ pub struct Features {
     pub adaptive_dt: bool,
     /// Walls are no-slip (their viscous velocity is extrapolated).
     pub no_slip: bool,
+    /// The pair pass uses the renormalised kernel gradient.
+    pub kernel_correction: bool,
 }
 
 /// The integrator stage being evaluated (a symplectic step evaluates forces twice).
@@ -158,6 +160,10 @@ pub struct PhysicsChoice {
     pub diffusion: Diffusion,
     /// Viscous term.
     pub viscous: ViscousModel,
+    /// Continuity and pressure terms.
+    pub pressure: PressureTerm,
+    /// Whether ∇W is renormalised.
+    pub kernel_correction: bool,
 }
 
 /// The optional feature names a scene lists in `features`; run conditions test them.

@@ -2,9 +2,12 @@
 //! arrays, as plain Rust with no schedule in sight.
 
 pub mod cell_grid;
+pub mod corrected;
 pub mod diffusion;
 pub mod eos;
+pub mod kernel_correction;
 pub mod kernels;
 pub mod pair_term;
+pub mod riemann;
 pub mod solver_arrays;
 pub mod viscosity;

@@ -4,8 +4,9 @@
 //! diffusion is one type implementing [`PairTerm`].
 //!
 //! The loop itself adds the continuity term m_b u_ab·∇W to dρ/dt and the pressure term
-//! −m_b (p_a/ρ_a² + p_b/ρ_b²) ∇W to du/dt, then each term in order. Terms act on fluid
-//! particles a; b is any neighbour (fluid, wall or ghost: `fluid_b` tells).
+//! −m_b (p_a/ρ_a² + p_b/ρ_b²) ∇W to du/dt, then each term in order; a term whose
+//! [`PairTerm::BASE`] is false (a Riemann solver, a corrected gradient) replaces those two.
+//! Terms act on fluid particles a; b is any neighbour (fluid, wall or ghost: `fluid_b` tells).
 
 use glam::DVec2;
 
@@ -49,6 +50,9 @@ pub struct Pair<'a> {
 
 /// A contribution of each neighbour pair to dρ_a/dt and du_a/dt.
 pub trait PairTerm: Clone + Send + Sync + 'static {
+    /// Whether the loop adds its own continuity and pressure terms; a term that brings its own
+    /// (and so replaces them) sets this false. A constant, so the loop has no branch for it.
+    const BASE: bool = true;
     /// Resolves what depends on the scene (spacing, gravity, depth, …), once per world before
     /// the first step; the app calls it on its copy of the term. Nothing to do by default.
     fn init(&mut self, _params: &SimParams) {}
@@ -68,6 +72,7 @@ impl PairTerm for () {
 
 /// Two terms, the first added first.
 impl<A: PairTerm, B: PairTerm> PairTerm for (A, B) {
+    const BASE: bool = A::BASE && B::BASE;
     fn init(&mut self, params: &SimParams) {
         self.0.init(params);
         self.1.init(params);

@@ -11,7 +11,7 @@
 //! order whatever the thread count.
 
 use bevy_ecs::prelude::*;
-use glam::DVec2;
+use glam::{DMat2, DVec2};
 use rayon::prelude::*;
 
 use crate::ecs::components::Kind;
@@ -94,6 +94,9 @@ pub struct SolverArrays {
     /// Added to a wall particle's velocity in the viscous term only: the no-slip ghost velocity
     /// (Adami et al. 2012, u_ghost = 2 u_wall − ũ) minus u_wall; zero for fluid.
     pub visc_dv: Vec<DVec2>,
+    /// Kernel-gradient correction matrix L of each particle (identity off the fluid), filled
+    /// by the kernel-correction system before the pair pass; empty when the scene does not ask.
+    pub kgc: Vec<DMat2>,
     /// Start-of-step position, kept by the integrator.
     pub pos0: Vec<DVec2>,
     /// Start-of-step velocity.
@@ -161,6 +164,7 @@ impl SolverArrays {
             + b(&self.drho)
             + b(&self.acc)
             + b(&self.visc_dv)
+            + b(&self.kgc)
             + b(&self.pos0)
             + b(&self.vel0)
             + b(&self.rho0)

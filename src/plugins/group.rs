@@ -6,8 +6,9 @@ use crate::plugins::api::SphPlugin;
 use crate::plugins::{
     density::DensityPlugin, free_surface::FreeSurfacePlugin, gauges::GaugesPlugin,
     ghosts::GhostsPlugin, health::HealthPlugin, integrator::IntegratorPlugin,
-    momentum::MomentumPlugin, neighbours::NeighboursPlugin, obstacles::ObstaclesPlugin,
-    periodic::PeriodicPlugin, writeback::WritebackPlugin,
+    kernel_correction::KernelCorrectionPlugin, momentum::MomentumPlugin,
+    neighbours::NeighboursPlugin, obstacles::ObstaclesPlugin, periodic::PeriodicPlugin,
+    writeback::WritebackPlugin,
 };
 
 /// An ordered list of plugins; systems of one set run in the order their plugins add them.
@@ -53,8 +54,8 @@ impl PluginGroup {
 }
 
 /// The built-in physics for kernel `K`, with `extra` pair terms in the interaction loop:
-/// neighbours, density, ghosts, free surface, momentum, integrator, health, writeback,
-/// periodic, obstacles, gauges (the last three build nothing for a scene without them).
+/// neighbours, density, ghosts, free surface, momentum, kernel correction, integrator, health,
+/// writeback, periodic, obstacles, gauges (the last three build nothing for a scene without them).
 pub fn builtin_plugins<K: Kernel, X: PairTerm>(extra: X) -> PluginGroup {
     PluginGroup::default()
         .with(NeighboursPlugin)
@@ -62,6 +63,7 @@ pub fn builtin_plugins<K: Kernel, X: PairTerm>(extra: X) -> PluginGroup {
         .with(GhostsPlugin::<K>::default())
         .with(FreeSurfacePlugin)
         .with(MomentumPlugin::<K, X>::new(extra))
+        .with(KernelCorrectionPlugin::<K>::default())
         .with(IntegratorPlugin)
         .with(HealthPlugin)
         .with(WritebackPlugin)

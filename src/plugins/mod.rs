@@ -8,6 +8,7 @@ pub mod ghosts;
 pub mod group;
 pub mod health;
 pub mod integrator;
+pub mod kernel_correction;
 pub mod momentum;
 pub mod neighbours;
 pub mod obstacles;

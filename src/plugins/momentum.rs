@@ -7,12 +7,15 @@ use std::marker::PhantomData;
 use crate::ecs::plan::RunWhen;
 use crate::ecs::resources::{Features, PhysicsChoice, SimParams};
 use crate::ecs::sets::StageSystems;
+use crate::numerics::corrected::CorrectedGradient;
 use crate::numerics::diffusion::{DiffusionTerm as _, Fourtakas, MolteniColagrossi};
+use crate::numerics::kernel_correction::{Plain, Renormalised};
 use crate::numerics::kernels::Kernel;
 use crate::numerics::pair_term::{PairTerm, term_names};
+use crate::numerics::riemann::Riemann;
 use crate::numerics::viscosity::{Artificial, Morris, PaperLaminar, ViscousTerm as _};
 use crate::plugins::api::{SphPlugin, add_system};
-use crate::scene::{Diffusion, ViscousModel};
+use crate::scene::{Diffusion, PressureTerm, ViscousModel};
 use crate::systems::interactions::{PairTerms, interactions};
 
 /// The pair pass with kernel `K`, the scene's built-in terms, then the extra terms `X`.
@@ -42,15 +45,33 @@ impl<K: Kernel, X: PairTerm> MomentumPlugin<K, X> {
         }
     }
 
-    fn register<B: PairTerm>(&self, world: &mut World, builtin: B) {
+    /// Puts the scene's continuity and pressure terms in front of `rest` (none for the loop's
+    /// own standard terms).
+    fn register<B: PairTerm>(&self, world: &mut World, rest: B) {
+        let choice = *world.resource::<PhysicsChoice>();
+        let params = world.resource::<SimParams>().clone();
+        match (choice.pressure, choice.kernel_correction) {
+            (PressureTerm::Standard, false) => self.register_terms(world, rest),
+            (PressureTerm::Standard, true) => self.register_terms(world, (CorrectedGradient, rest)),
+            (PressureTerm::Riemann, false) => {
+                self.register_terms(world, (Riemann::<Plain>::new(&params), rest))
+            }
+            (PressureTerm::Riemann, true) => {
+                self.register_terms(world, (Riemann::<Renormalised>::new(&params), rest))
+            }
+        }
+    }
+
+    fn register_terms<B: PairTerm>(&self, world: &mut World, builtin: B) {
         let mut extra = self.extra.clone();
         extra.init(world.resource::<SimParams>());
         let terms = (builtin, extra);
-        let note = format!(
-            "{} kernel; continuity + pressure + {}",
-            K::NAME,
-            term_names(&terms)
-        );
+        let base = if B::BASE {
+            "continuity + pressure + "
+        } else {
+            ""
+        };
+        let note = format!("{} kernel; {base}{}", K::NAME, term_names(&terms));
         world.insert_resource(PairTerms(terms));
         let sys = interactions::<K, (B, X)>;
         add_system(world, StageSystems::Momentum, sys, RunWhen::Always, note);

@@ -109,6 +109,18 @@ pub enum ViscousModel {
     Artificial(f64),
 }
 
+/// The continuity and pressure terms of the pair pass.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PressureTerm {
+    /// The paper's: m_b u_ab·∇W and −m_b (p_a/ρ_a² + p_b/ρ_b²) ∇W, eqs. (10, 11).
+    #[default]
+    Standard,
+    /// Zhang, Hu & Adams (2017): the interface state of a linearised Riemann problem per pair,
+    /// with the low-dissipation limiter. It brings its own density and shock dissipation, so it
+    /// needs `density_diffusion: Off` and a laminar (or zero) viscosity.
+    Riemann,
+}
+
 /// Periodic directions: the tank box [0, length) × [0, height) wraps in x and/or y; walls
 /// normal to a periodic direction are left out.
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -213,6 +225,12 @@ pub struct Scene {
     /// Density diffusion (δ-SPH).
     #[serde(default)]
     pub density_diffusion: Diffusion,
+    /// Continuity and pressure terms \[Standard\].
+    #[serde(default)]
+    pub pressure_term: PressureTerm,
+    /// Renormalise ∇W in the continuity and pressure terms (kernel-gradient correction) \[false\].
+    #[serde(default)]
+    pub kernel_correction: bool,
     /// Time integrator.
     #[serde(default)]
     pub integrator: IntegratorChoice,
@@ -820,6 +838,26 @@ fn check_diffusion_and_viscosity(s: &Scene) -> Check {
         return Err((
             "viscous_model",
             format!("the artificial viscosity α must be in [0, 1], got {a}"),
+        ));
+    }
+    check_riemann(s)
+}
+
+/// The Riemann terms replace δ-SPH and artificial viscosity; stacking them would dissipate twice.
+fn check_riemann(s: &Scene) -> Check {
+    if s.pressure_term != PressureTerm::Riemann {
+        return Ok(());
+    }
+    if s.density_diffusion != Diffusion::Off {
+        return Err((
+            "density_diffusion",
+            "`pressure_term: Riemann` diffuses density itself; set `density_diffusion: Off`".into(),
+        ));
+    }
+    if let ViscousModel::Artificial(_) = s.viscous_model {
+        return Err((
+            "viscous_model",
+            "`pressure_term: Riemann` damps compression itself; use `Laminar` or `Morris`".into(),
         ));
     }
     Ok(())

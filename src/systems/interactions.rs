@@ -50,8 +50,10 @@ pub(crate) fn fluid_rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
         let grad = kernel.grad(rab, r);
         let (m_b, rho_b, ub) = (mass[b], rho[b], vel[b]);
         let fluid_b = fluid[b];
-        drho += m_b * (ua - ub).dot(grad);
-        acc -= grad * (m_b * (pa + p_rho2[b]));
+        if T::BASE {
+            drho += m_b * (ua - ub).dot(grad);
+            acc -= grad * (m_b * (pa + p_rho2[b]));
+        }
         let (uab, shear) = if NO_SLIP {
             (ua - ub - visc_dv[b], 1.0)
         } else {

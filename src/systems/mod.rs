@@ -7,6 +7,7 @@ pub mod ghosts;
 pub mod health;
 pub mod integrate;
 pub mod interactions;
+pub mod kernel_correction;
 pub mod momentum;
 pub mod neighbours;
 pub mod obstacles;

@@ -1,0 +1,26 @@
+//! The standard continuity and pressure terms with the renormalised kernel gradient: what the
+//! interaction loop adds itself, m_b u_ab·∇W and −m_b (p_a/ρ_a² + p_b/ρ_b²) ∇W, with ∇W
+//! replaced by the corrected gradient (see [`crate::numerics::kernel_correction`]).
+
+use glam::DVec2;
+
+use crate::numerics::kernel_correction::{GradientCorrection, Renormalised};
+use crate::numerics::pair_term::{Pair, PairTerm};
+
+/// Continuity and pressure with ½(L_a + L_b) ∇W in place of ∇W.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CorrectedGradient;
+
+impl PairTerm for CorrectedGradient {
+    const BASE: bool = false;
+    #[inline(always)]
+    fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2) {
+        let g = Renormalised::grad(p);
+        let arr = p.arrays;
+        *drho += p.m_b * (arr.vel[p.a] - arr.vel[p.b]).dot(g);
+        *acc -= g * (p.m_b * (arr.p_rho2[p.a] + arr.p_rho2[p.b]));
+    }
+    fn names(&self, out: &mut Vec<&'static str>) {
+        out.push("renormalised ∇W in continuity and pressure");
+    }
+}

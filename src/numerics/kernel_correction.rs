@@ -1,0 +1,92 @@
+//! Kernel-gradient correction (renormalisation of ∇W, Bonet & Lok 1999): the matrix
+//! L_a = M_a⁻¹ with M_a = Σ_b V_b ∇_a W_ab ⊗ (r_b − r_a), so that L_a Σ_b V_b (f_b − f_a) ∇_a W_ab
+//! is the exact gradient of any linear f. With few neighbours (the paper's h = 0.8 l0) or near
+//! a wall M_a is far from the identity, and the uncorrected pressure gradient is off by it.
+
+use glam::{DMat2, DVec2};
+
+use crate::numerics::kernels::Kernel;
+use crate::numerics::pair_term::Pair;
+
+/// Below this fraction of the full lattice's det M the support is too truncated (a free surface
+/// halves both eigenvalues, a quarter of det M) to trust M⁻¹: L blends to I.
+const DET_TRUSTED: f64 = 0.5;
+/// At or below this fraction, L = I.
+const DET_DROPPED: f64 = 0.25;
+
+/// One neighbour's contribution V_b ∇_a W_ab ⊗ (r_b − r_a) to M_a (`rab` = r_a − r_b).
+#[inline(always)]
+pub fn moment_term(vol_b: f64, grad: DVec2, rab: DVec2) -> DMat2 {
+    // Column j of the outer product g ⊗ d is g d_j.
+    let d = -rab * vol_b;
+    DMat2::from_cols(grad * d.x, grad * d.y)
+}
+
+/// det M of a full square lattice of spacing `l0` (volumes l0²): the scale [`correction_from_moment`]
+/// measures a truncated support against (0.72 for the paper's cubic spline at h = 0.8 l0).
+pub fn lattice_moment_det<K: Kernel>(kernel: &K, l0: f64) -> f64 {
+    let n = (kernel.support() / l0).ceil() as i32;
+    let mut m = DMat2::ZERO;
+    for j in -n..=n {
+        for i in -n..=n {
+            let rab = DVec2::new(i as f64, j as f64) * -l0;
+            let r = rab.length();
+            if r < kernel.support() {
+                m += moment_term(l0 * l0, kernel.grad(rab, r), rab);
+            }
+        }
+    }
+    m.determinant()
+}
+
+/// L = M⁻¹ where M is well conditioned, blending smoothly to the identity as det M falls from
+/// [`DET_TRUSTED`] to [`DET_DROPPED`] of the full lattice's `det_full`, so a particle reaching
+/// the free surface is not kicked.
+pub fn correction_from_moment(m: DMat2, det_full: f64) -> DMat2 {
+    let det = m.determinant() / det_full;
+    if det <= DET_DROPPED || !det.is_finite() {
+        return DMat2::IDENTITY;
+    }
+    let inv = m.inverse();
+    if det >= DET_TRUSTED {
+        return inv;
+    }
+    let s = (det - DET_DROPPED) / (DET_TRUSTED - DET_DROPPED);
+    let w = s * s * (3.0 - 2.0 * s);
+    inv * w + DMat2::IDENTITY * (1.0 - w)
+}
+
+/// How a pair term takes ∇W: as the kernel gives it, or renormalised.
+pub trait GradientCorrection: Copy + Send + Sync + 'static {
+    /// Name shown in the plan.
+    const NAME: &'static str;
+    /// The gradient the pair's continuity and pressure terms use.
+    fn grad(p: &Pair) -> DVec2;
+}
+
+/// ∇W as the kernel gives it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Plain;
+
+impl GradientCorrection for Plain {
+    const NAME: &'static str = "";
+    #[inline(always)]
+    fn grad(p: &Pair) -> DVec2 {
+        p.grad
+    }
+}
+
+/// ½(L_a + L_b) ∇W between fluid particles (symmetric, so momentum is conserved), L_a ∇W
+/// towards a wall or ghost; reads the matrices the kernel-correction system stored.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Renormalised;
+
+impl GradientCorrection for Renormalised {
+    const NAME: &'static str = " (renormalised ∇W)";
+    #[inline(always)]
+    fn grad(p: &Pair) -> DVec2 {
+        let (la, lb) = (p.arrays.kgc[p.a], p.arrays.kgc[p.b]);
+        let l = la + (lb - la) * (0.5 * p.fluid_b);
+        l * p.grad
+    }
+}

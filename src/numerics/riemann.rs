@@ -1,0 +1,72 @@
+//! The Riemann-solver continuity and pressure terms of Zhang, Hu & Adams (2017): along each
+//! pair the linearised (acoustic) Riemann problem between a and b gives an interface pressure
+//! P* and velocity u*, used in place of the pressure average and of u_b:
+//! dρ_a/dt = 2 ρ_a Σ V_b (u_a − u*)·∇W, du_a/dt = −2 Σ m_b P*/(ρ_a ρ_b) ∇W. The pressure jump
+//! in u* diffuses density (in place of δ-SPH); the velocity jump in P* is limited to
+//! compressing pairs, ∝ (ΔU)² while small (the low-dissipation limiter), so it damps shocks
+//! without the shear dissipation of artificial viscosity.
+
+use glam::DVec2;
+use std::marker::PhantomData;
+
+use crate::ecs::resources::SimParams;
+use crate::numerics::kernel_correction::GradientCorrection;
+use crate::numerics::pair_term::{Pair, PairTerm};
+
+/// The limiter's slope: full acoustic dissipation from ΔU = c0/3 on.
+const LIMITER_SLOPE: f64 = 3.0;
+
+/// The Riemann continuity and pressure terms, with ∇W taken as `G` gives it.
+#[derive(Clone, Copy, Debug)]
+pub struct Riemann<G: GradientCorrection> {
+    /// ρ0 c0, the acoustic impedance, kg/(m² s).
+    impedance: f64,
+    /// 1/c0, s/m.
+    inv_c: f64,
+    grad: PhantomData<G>,
+}
+
+impl<G: GradientCorrection> Riemann<G> {
+    /// The terms for the run's ρ0 and sound speed.
+    pub fn new(params: &SimParams) -> Self {
+        Riemann {
+            impedance: params.rho0 * params.sound_speed,
+            inv_c: 1.0 / params.sound_speed,
+            grad: PhantomData,
+        }
+    }
+
+    /// (P*, u*) of the pair: left state a, right state b, along e from a to b.
+    #[inline(always)]
+    pub fn star_state(&self, pa: f64, pb: f64, ua: DVec2, ub: DVec2, e: DVec2) -> (f64, DVec2) {
+        // Positive when a and b approach each other.
+        let du = (ua - ub).dot(e);
+        let limiter = (LIMITER_SLOPE * (du * self.inv_c).max(0.0)).min(1.0);
+        let p_star = 0.5 * (pa + pb) + 0.5 * self.impedance * du * limiter;
+        let u_star = 0.5 * (ua + ub) + e * ((pa - pb) / (2.0 * self.impedance));
+        (p_star, u_star)
+    }
+}
+
+impl<G: GradientCorrection> PairTerm for Riemann<G> {
+    const BASE: bool = false;
+    #[inline(always)]
+    fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2) {
+        let arr = p.arrays;
+        let (ua, ub) = (arr.vel[p.a], arr.vel[p.b]);
+        // r_ab = r_a − r_b, so the direction from a to b is −r_ab/r; the loop visits a itself
+        // (r = 0, ∇W = 0), where the guard keeps e finite.
+        let e = -p.rab / p.r.max(f64::MIN_POSITIVE);
+        let (p_star, u_star) = self.star_state(arr.p[p.a], arr.p[p.b], ua, ub, e);
+        let g = G::grad(p);
+        *drho += 2.0 * p.rho_a * p.vol_b * (ua - u_star).dot(g);
+        *acc -= g * (2.0 * p.m_b * p_star / (p.rho_a * p.rho_b));
+    }
+    fn names(&self, out: &mut Vec<&'static str>) {
+        out.push(if G::NAME.is_empty() {
+            "Riemann continuity and pressure (Zhang et al. 2017)"
+        } else {
+            "Riemann continuity and pressure (Zhang et al. 2017), renormalised ∇W"
+        });
+    }
+}
