@@ -103,7 +103,8 @@ fn plan_says_why_systems_are_skipped() {
             adami_walls: false,
             adaptive_dt: false,
             no_slip: false,
-            free_surface: false
+            free_surface: false,
+            kernel_correction: false,
         }
     );
     let text = dry.into_simulation().plan();
@@ -148,6 +149,7 @@ fn skipped_systems_do_not_run() {
         adaptive_dt: false,
         no_slip: false,
         free_surface: true,
+        ..Features::default()
     });
     let wall = w.spawn(
         sph_ecs::ecs::components::Kind::Wall,
@@ -166,6 +168,7 @@ fn skipped_systems_do_not_run() {
         adaptive_dt: false,
         no_slip: false,
         free_surface: true,
+        ..Features::default()
     });
     w.step();
     assert_eq!(

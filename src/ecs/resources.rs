@@ -81,7 +81,7 @@ pub struct TimeStep {
 /// Which optional parts of the physics a scene uses; run conditions read it. The pair pass is
 /// monomorphised from `viscosity` and `diffusion` when the world is built, so changing those two
 /// afterwards does not change it.
-#[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Features {
     /// The scene has wall particles with ghost rows behind them.
     pub ghosts: bool,
