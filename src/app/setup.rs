@@ -9,7 +9,7 @@ use std::sync::Arc;
 use crate::ecs::components::*;
 use crate::ecs::resources::{
     Features, ForceEval, Integrator, PhysicsChoice, SceneFeatures, SetupInfo, SimClock, SimParams,
-    Stage,
+    Stage, WallPlanes,
 };
 use crate::numerics::eos::Tait;
 use crate::numerics::kernels::{ActiveKernel, Kernel};
@@ -72,6 +72,15 @@ pub fn params_from_scene<K: Kernel>(s: &Scene) -> SimParams {
         no_slip: if s.no_slip { 1.0 } else { 0.0 },
         background_pressure: s.background_pressure,
         kernel_support: support,
+        walls: match s.boundary {
+            Boundary::NoWalls => WallPlanes::default(),
+            _ => WallPlanes::of_tank(
+                s.tank.length,
+                s.tank.height,
+                s.ceiling,
+                (s.periodic.x, s.periodic.y),
+            ),
+        },
     }
 }
 
@@ -105,7 +114,9 @@ pub fn scene_features(s: &Scene, has_ghosts: bool) -> Features {
     Features {
         ghosts: has_ghosts,
         viscosity: match s.viscous_model {
-            ViscousModel::Laminar | ViscousModel::Morris => s.viscosity > 0.0,
+            ViscousModel::Laminar | ViscousModel::Morris | ViscousModel::MorrisWalls(_) => {
+                s.viscosity > 0.0
+            }
             ViscousModel::Artificial(a) => a > 0.0,
         },
         diffusion: s.density_diffusion != Diffusion::Off,

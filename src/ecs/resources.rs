@@ -43,6 +43,56 @@ pub struct SimParams {
     pub background_pressure: f64,
     /// Support radius of the scene's kernel, m: the cell size of the neighbour grid.
     pub kernel_support: f64,
+    /// The tank's planar walls that have wall particles behind them.
+    pub walls: WallPlanes,
+}
+
+/// The tank's planar walls (floor y = 0, ceiling y = height, sides x = 0 and x = length), each
+/// present only where the scene spawns wall particles behind it; for wall models that need a
+/// wall particle's normal distance to its wall.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WallPlanes {
+    /// Inward unit normal n and offset k of each plane: n·x − k is the distance inside, m.
+    pub planes: [(DVec2, f64); 4],
+    /// How many of `planes` are used.
+    pub count: usize,
+}
+
+impl WallPlanes {
+    /// The walls of a tank `length` × `height`: floor and sides unless periodic across them,
+    /// the ceiling only when `ceiling`.
+    pub fn of_tank(length: f64, height: f64, ceiling: bool, periodic: (bool, bool)) -> Self {
+        let mut w = WallPlanes::default();
+        let mut add = |n: DVec2, k: f64| {
+            w.planes[w.count] = (n, k);
+            w.count += 1;
+        };
+        if !periodic.1 {
+            add(DVec2::Y, 0.0);
+            if ceiling {
+                add(DVec2::NEG_Y, -height);
+            }
+        }
+        if !periodic.0 {
+            add(DVec2::X, 0.0);
+            add(DVec2::NEG_X, -length);
+        }
+        w
+    }
+
+    /// The plane that `x` lies farthest behind, as (inward normal, offset, depth behind it, m);
+    /// `None` for a point inside every plane (an obstacle's wall particle).
+    #[inline(always)]
+    pub fn behind(&self, x: DVec2) -> Option<(DVec2, f64, f64)> {
+        let mut best: Option<(DVec2, f64, f64)> = None;
+        for &(n, k) in &self.planes[..self.count] {
+            let depth = k - n.dot(x);
+            if depth > 0.0 && best.is_none_or(|b| depth > b.2) {
+                best = Some((n, k, depth));
+            }
+        }
+        best
+    }
 }
 
 impl SimParams {

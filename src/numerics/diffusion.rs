@@ -184,6 +184,7 @@ mod tests {
             no_slip: 0.0,
             background_pressure: 0.0,
             kernel_support: 0.013,
+            walls: Default::default(),
         };
         let eos = Tait {
             rho0: p.rho0,

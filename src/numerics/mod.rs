@@ -8,3 +8,4 @@ pub mod kernels;
 pub mod pair_term;
 pub mod solver_arrays;
 pub mod viscosity;
+pub mod wall_viscosity;

@@ -11,6 +11,7 @@ use crate::numerics::diffusion::{DiffusionTerm as _, Fourtakas, MolteniColagross
 use crate::numerics::kernels::Kernel;
 use crate::numerics::pair_term::{PairTerm, term_names};
 use crate::numerics::viscosity::{Artificial, Morris, PaperLaminar, ViscousTerm as _};
+use crate::numerics::wall_viscosity::MorrisWalls;
 use crate::plugins::api::{SphPlugin, add_system};
 use crate::scene::{Diffusion, ViscousModel};
 use crate::systems::interactions::{PairTerms, interactions};
@@ -39,6 +40,9 @@ impl<K: Kernel, X: PairTerm> MomentumPlugin<K, X> {
             ViscousModel::Laminar => self.register(world, (d, PaperLaminar::new(params))),
             ViscousModel::Morris => self.register(world, (d, Morris::new(params))),
             ViscousModel::Artificial(_) => self.register(world, (d, Artificial::new(params))),
+            ViscousModel::MorrisWalls(b) => {
+                self.register(world, (d, MorrisWalls::new::<K>(params, b)))
+            }
         }
     }
 

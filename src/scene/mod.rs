@@ -105,6 +105,10 @@ pub enum ViscousModel {
     Laminar,
     /// Morris et al. (1997) laminar term with μ = `viscosity`.
     Morris,
+    /// The Morris term with Morris, Fox & Zhu's (1997) no-slip wall velocities at the tank's
+    /// planar walls, β = min(β_max, 1 + d_B/d_A) (the value is β_max), normalised so the
+    /// initial lattice reproduces the exact Laplacian; walls exert shear only with `no_slip`.
+    MorrisWalls(f64),
     /// Monaghan artificial viscosity with coefficient α (`viscosity` is not used).
     Artificial(f64),
 }
@@ -820,6 +824,14 @@ fn check_diffusion_and_viscosity(s: &Scene) -> Check {
         return Err((
             "viscous_model",
             format!("the artificial viscosity α must be in [0, 1], got {a}"),
+        ));
+    }
+    if let ViscousModel::MorrisWalls(b) = s.viscous_model
+        && !(b.is_finite() && b >= 1.0)
+    {
+        return Err((
+            "viscous_model",
+            format!("the wall factor β_max must be at least 1, got {b}"),
         ));
     }
     Ok(())

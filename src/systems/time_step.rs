@@ -58,6 +58,7 @@ mod tests {
             no_slip: 0.0,
             background_pressure: 0.0,
             kernel_support: 0.013,
+            walls: Default::default(),
         };
         assert!((adaptive_dt(&p, 0.2, 0.0, 0.0) - 0.2 * 0.013 / 10.0).abs() < 1e-15);
         assert!((adaptive_dt(&p, 0.2, 10.0, 0.0) - 0.2 * 0.013 / 20.0).abs() < 1e-15);

@@ -1,11 +1,14 @@
 //! The analytic cases on periodic boxes: the Taylor–Green vortex (velocity decay against
-//! exp(−8π²t/Re)) and Poiseuille flow (steady profile against the parabola).
+//! exp(−8π²t/Re)) here, Poiseuille flow (steady profile against the parabola) in
+//! [`super::poiseuille`], re-exported so callers name both through this module.
 
 use std::path::Path;
 use std::time::Instant;
 
 use crate::app::simulation::Simulation;
-use crate::ecs::components::{Kind, Mass, Position, Velocity};
+use crate::ecs::components::{Kind, Mass, Velocity};
+
+pub use super::poiseuille::poiseuille;
 
 /// One analytic run: resolution, wall time, error.
 #[derive(Clone, Debug)]
@@ -23,13 +26,19 @@ pub struct AnalyticResult {
     pub other: f64,
 }
 
-fn load(root: &Path, file: &str, sets: &[String]) -> Result<crate::scene::Scene, String> {
+/// The scene `file` of `root`/scenes with `--set`-style overrides.
+pub(super) fn load(
+    root: &Path,
+    file: &str,
+    sets: &[String],
+) -> Result<crate::scene::Scene, String> {
     crate::scene::load(&root.join("scenes").join(file), sets)
         .map(|l| l.scene)
         .map_err(|e| e.to_string())
 }
 
-fn run_to_end(sim: &mut Simulation, steps: u64) -> Result<f64, String> {
+/// Steps `sim` `steps` times; returns the wall time, s.
+pub(super) fn run_to_end(sim: &mut Simulation, steps: u64) -> Result<f64, String> {
     let t = Instant::now();
     for _ in 0..steps {
         sim.step().map_err(|f| f.to_string())?;
@@ -70,42 +79,5 @@ pub fn taylor_green(root: &Path, cells: u32) -> Result<AnalyticResult, String> {
         wall,
         error: (u1 / u0 - decay).abs() / decay,
         other: (e1 / e0 - decay * decay).abs() / (decay * decay),
-    })
-}
-
-/// Poiseuille at `cells` particles across the channel, to its steady state: relative L2 error
-/// of u(y) against F y (d − y) / (2ν).
-pub fn poiseuille(root: &Path, cells: u32) -> Result<AnalyticResult, String> {
-    let d = 1e-3;
-    let l0 = d / cells as f64;
-    let sets = [
-        format!("spacing={l0:e}"),
-        format!("tank.length={:e}", 10.0 * l0),
-        format!("column.width={:e}", 10.0 * l0),
-        // The viscous limit h²/(8ν) falls with l0²; keep 0.75 of it.
-        format!("time_step={:e}", 0.75 * (1.3 * l0).powi(2) / (8.0 * 1e-6)),
-        "snapshots=[]".into(),
-    ];
-    let scene = load(root, "poiseuille.ron", &sets)?;
-    let mut sim = Simulation::new(&scene);
-    eprintln!("  [poiseuille] {cells} across");
-    let wall = run_to_end(&mut sim, scene.step_count())?;
-    let (nu, f) = (scene.viscosity / scene.rho0, scene.body_force.0);
-    let (mut num, mut den, mut umax) = (0.0, 0.0, 0.0f64);
-    let mut q = sim.world.query::<(&Kind, &Position, &Velocity)>();
-    for (k, x, v) in q.iter(&sim.world) {
-        if *k == Kind::Fluid {
-            let exact = f / (2.0 * nu) * x.0.y * (d - x.0.y);
-            num += (v.0.x - exact).powi(2);
-            den += exact * exact;
-            umax = umax.max(v.0.x);
-        }
-    }
-    Ok(AnalyticResult {
-        case: "Poiseuille",
-        cells,
-        wall,
-        error: (num / den).sqrt(),
-        other: umax / (f * d * d / (8.0 * nu)),
     })
 }

@@ -7,6 +7,7 @@
 pub mod analytic;
 pub mod dambreak;
 pub mod metrics;
+pub mod poiseuille;
 pub mod report;
 pub mod still_tank;
 
