@@ -60,18 +60,43 @@ fn a_uniform_stream_through_a_periodic_box_stays_exactly_uniform() {
 }
 
 #[test]
-fn poiseuille_flow_reaches_the_parabola() {
-    // The validation case itself, at d/20 (scenes/poiseuille.ron).
-    let r =
-        sph_ecs::validate::analytic::poiseuille(Path::new(env!("CARGO_MANIFEST_DIR")), 20).unwrap();
+fn poiseuille_flow_at_d_over_10_reaches_the_parabola() {
+    // The validation case itself (scenes/poiseuille.ron, Morris–Fox–Zhu walls), at d/10.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let r = sph_ecs::validate::analytic::poiseuille(root, 10).unwrap();
+    eprintln!(
+        "Poiseuille at d/10: relative L2 error {:.4}, centre speed {:.4} of exact",
+        r.error, r.other
+    );
+    // Measured 0.0173 and 1.0028 (0.070 and 1.055 with the Morris term and Adami velocities).
+    assert!(r.error < 0.02, "relative L2 error {}", r.error);
+    assert!(
+        (r.other - 1.0).abs() < 0.005,
+        "centre speed ratio {}",
+        r.other
+    );
+}
+
+#[test]
+fn poiseuille_flow_converges_with_resolution() {
+    // d/20 against d/10: the error must fall (measured 0.0173 → 0.0042, second order).
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let coarse = sph_ecs::validate::analytic::poiseuille(root, 10).unwrap();
+    let r = sph_ecs::validate::analytic::poiseuille(root, 20).unwrap();
     eprintln!(
         "Poiseuille at d/20: relative L2 error {:.4}, centre speed {:.4} of exact",
         r.error, r.other
     );
-    // Measured 0.055 and 1.05 at d/20 (5.1 % at d/40): the no-slip walls leave a 5 % over-speed.
-    assert!(r.error < 0.08, "relative L2 error {}", r.error);
+    // Measured 0.0042 and 1.0006 (0.055 and 1.052 before).
+    assert!(r.error < 0.005, "relative L2 error {}", r.error);
     assert!(
-        (r.other - 1.0).abs() < 0.08,
+        r.error < 0.5 * coarse.error,
+        "{} at d/20, {} at d/10",
+        r.error,
+        coarse.error
+    );
+    assert!(
+        (r.other - 1.0).abs() < 0.002,
         "centre speed ratio {}",
         r.other
     );
