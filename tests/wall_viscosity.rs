@@ -142,7 +142,6 @@ fn a_wall_factor_below_one_is_refused() {
     // β < 1 would let the wall pull less than a fluid neighbour at the same place.
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/poiseuille.ron");
     let err = sph_ecs::scene::load(&path, &["viscous_model=MorrisWalls(0.5)".to_string()])
-        .err()
-        .expect("refused");
+        .expect_err("refused");
     assert!(err.to_string().contains("β_max"), "{err}");
 }
