@@ -11,3 +11,4 @@ pub mod pair_term;
 pub mod riemann;
 pub mod solver_arrays;
 pub mod viscosity;
+pub mod wall_viscosity;
