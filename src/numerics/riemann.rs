@@ -57,7 +57,11 @@ impl<G: GradientCorrection> PairTerm for Riemann<G> {
         // r_ab = r_a − r_b, so the direction from a to b is −r_ab/r; the loop visits a itself
         // (r = 0, ∇W = 0), where the guard keeps e finite.
         let e = -p.rab / p.r.max(f64::MIN_POSITIVE);
-        let (p_star, u_star) = self.star_state(arr.p[p.a], arr.p[p.b], ua, ub, e);
+        let (p_star, mut u_star) = self.star_state(arr.p[p.a], arr.p[p.b], ua, ub, e);
+        // The pressure jump diffuses density; between fluid and a wall particle, whose density
+        // holds the fluid off the wall, it would pull the fluid's density up to the wall's
+        // (as δ-SPH would, which is why that too acts between fluid particles only).
+        u_star -= e * ((1.0 - p.fluid_b) * (arr.p[p.a] - arr.p[p.b]) / (2.0 * self.impedance));
         let g = G::grad(p);
         *drho += 2.0 * p.rho_a * p.vol_b * (ua - u_star).dot(g);
         *acc -= g * (2.0 * p.m_b * p_star / (p.rho_a * p.rho_b));

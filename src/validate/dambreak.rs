@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use super::far_wall;
 use super::metrics::{best_shift, rms_shifted};
 use super::{Preset, RunRecord, run_scene, scene_at};
 use crate::scene::reference::read_xy;
@@ -59,8 +60,12 @@ pub struct DamResult {
     pub front: Vec<(f64, f64)>,
     /// Column height (tau, H) on the experiment's axes.
     pub height: Vec<(f64, f64)>,
-    /// Mechanical energy (tau, E / E(0)).
+    /// Total energy, kinetic + potential + elastic (tau, E / E(0)).
     pub energy: Vec<(f64, f64)>,
+    /// Far-wall gauge pressure (T, p/(ρ0 g a)) of the square column; empty for the 2:1.
+    pub far_wall: Vec<(f64, f64)>,
+    /// Its plateau mean and noise, when the run reached the plateau.
+    pub far_wall_plateau: Option<far_wall::Plateau>,
     /// Front RMS in Z against the experiment, raw.
     pub front_raw: Option<f64>,
     /// (shift in T, RMS) after the best time shift.
@@ -72,7 +77,7 @@ pub struct DamResult {
 }
 
 impl DamResult {
-    /// Largest rise of E_kin + E_pot above its start, relative to the start.
+    /// Largest rise of the total energy above its start, relative to the start.
     pub fn energy_growth(&self) -> f64 {
         self.energy
             .iter()
@@ -83,6 +88,15 @@ impl DamResult {
     /// E / E(0) at the end of the run.
     pub fn energy_end(&self) -> f64 {
         self.energy.last().map_or(f64::NAN, |p| p.1)
+    }
+}
+
+/// τ at which a run of the n² column ends: the square column runs on to its far-wall plateau.
+fn end_tau(n2: u32) -> f64 {
+    if n2 == 1 {
+        far_wall::T_END.max(TAU_END)
+    } else {
+        TAU_END
     }
 }
 
@@ -97,15 +111,21 @@ pub fn run(
     let n2 = reference.n2;
     let g = 9.81;
     let t_unit = (a / g).sqrt();
-    let sets = vec![
+    let mut sets = vec![
         format!("column.height={}", n2 as f64 * a),
         format!("column.width={a}"),
         format!("tank.height={}", if n2 == 1 { 0.3 } else { 0.4 }),
         "tank.length=0.5".to_string(),
-        format!("end=Seconds({:e})", TAU_END * t_unit),
+        format!("end=Seconds({:e})", end_tau(n2) * t_unit),
         "snapshots=[]".to_string(),
     ];
-    let scene = scene_at(root, preset, &sets, Some(a / cells as f64))?;
+    if n2 == 1 {
+        let (x, y) = far_wall::GAUGE;
+        sets.push(format!("gauges=[Pressure(name: \"far_wall\", x: {x}, y: {y})]"));
+    }
+    let mut scene = scene_at(root, preset, &sets, Some(a / cells as f64))?;
+    // Gauge rows at the sampling rate below.
+    scene.output_every = ((0.01 * t_unit / scene.time_step).round() as u32).max(1);
     let label = format!("{} n²={n2} a/l0={cells}", preset.name);
     let record = run_scene(&scene, &label, 0.01 * t_unit, &[]);
     let front_rate = (n2 as f64 * g / a).sqrt();
@@ -120,11 +140,18 @@ pub fn run(
         .iter()
         .map(|s| (s.t * tau_rate, s.column_height / (n2 as f64 * a)))
         .collect();
-    let e0 = record.samples.first().map_or(1.0, |s| s.e_kin + s.e_pot);
+    let total = |s: &crate::output::diagnostics::Sample| s.e_kin + s.e_pot + s.e_elastic;
+    let e0 = record.samples.first().map_or(1.0, total);
     let energy = record
         .samples
         .iter()
-        .map(|s| (s.t * tau_rate, (s.e_kin + s.e_pot) / e0))
+        .map(|s| (s.t * tau_rate, total(s) / e0))
+        .collect();
+    let p_unit = scene.rho0 * g * a;
+    let far_wall: Vec<(f64, f64)> = record
+        .gauges
+        .iter()
+        .map(|row| (row[0] * tau_rate, row[1] / p_unit))
         .collect();
     Ok(DamResult {
         preset: preset.name.clone(),
@@ -134,9 +161,11 @@ pub fn run(
         front_shift: best_shift(&front, &reference.front),
         height_raw: rms_shifted(&height, &reference.height, 0.0).map(|r| r.0),
         height_shift: best_shift(&height, &reference.height),
+        far_wall_plateau: far_wall::plateau(&far_wall),
         record,
         front,
         height,
         energy,
+        far_wall,
     })
 }

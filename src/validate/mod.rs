@@ -6,6 +6,7 @@
 
 pub mod analytic;
 pub mod dambreak;
+pub mod far_wall;
 pub mod metrics;
 pub mod poiseuille;
 pub mod report;
@@ -49,11 +50,13 @@ impl Preset {
     }
 }
 
-/// The two presets every case runs: the 2006 paper's method and the modern defaults.
+/// The three presets every case runs: the 2006 paper's method, the modern defaults and the
+/// accurate preset.
 pub fn presets() -> Vec<Preset> {
     vec![
         Preset::file("paper", "scenes/dambreak.ron"),
         Preset::file("modern", "scenes/dambreak_modern.ron"),
+        Preset::file("accurate", "scenes/dambreak_accurate.ron"),
     ]
 }
 
@@ -124,6 +127,8 @@ pub struct RunRecord {
     pub mass: f64,
     /// Why the run stopped early, if it did.
     pub failure: Option<String>,
+    /// The scene's gauge rows (time, then one column per gauge value), if it has gauges.
+    pub gauges: Vec<Vec<f64>>,
 }
 
 /// Runs `scene` to its end, sampling every `sample_every` seconds and keeping snapshots at
@@ -184,6 +189,12 @@ pub fn run_scene(scene: &Scene, label: &str, sample_every: f64, snap_times: &[f6
         }
     }
     rec.wall = started.elapsed().as_secs_f64();
+    if let Some(log) = sim
+        .world
+        .get_resource::<crate::systems::gauges::GaugeLog>()
+    {
+        rec.gauges = log.rows.clone();
+    }
     let last = sim.snapshot();
     rec.fluid_end = last
         .kind

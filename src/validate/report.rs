@@ -254,6 +254,7 @@ pub fn build(o: &Options) -> Result<PathBuf, String> {
     md += &text;
     md += &matrix_section(o, &presets, &ref1)?;
     md += &convergence_section(dir, &presets, &square, &ref1)?;
+    md += &far_wall_section(dir, &presets, &square)?;
     md += &energy_section(dir, &square)?;
     md += &bench_section(dir, &square, finest.as_ref(), &tanks)?;
     md += &analytic_section(o, dir)?;
@@ -520,7 +521,62 @@ fn convergence_rows(md: &mut String, name: &str, runs: &[&DamResult]) {
     }
 }
 
-/// Section 5, the mechanical energy of every square dam-break run.
+/// Section 4b, the far-wall gauge of the square dam break: plateau mean (converging?) and
+/// noise per preset and resolution, the noise against the modern preset's, and the series.
+fn far_wall_section(dir: &Path, presets: &[Preset], square: &[DamResult]) -> Result<String, String> {
+    use super::far_wall::{GAUGE, PLATEAU, SMOOTHING};
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "\n### Far-wall pressure at the lowest gauge\n\nGauge at x = {} m, y = {} m (the far wall is at x = 0.5 m), p/(ρ0 g a) against T = t·√(g/a). Plateau: T in [{}, {}], after the run-up has fallen back. Noise: standard deviation about the centred moving mean of width {SMOOTHING} in T over the plateau. \"Change\" is the mean's change from the next coarser run; \"noise / modern\" is the noise over the modern preset's at the same resolution.\n\n| preset | a/l0 | plateau mean | change | noise | noise / modern |\n|---|---|---|---|---|---|",
+        GAUGE.0, GAUGE.1, PLATEAU.0, PLATEAU.1
+    );
+    let noise_of = |name: &str, cells: u32| {
+        square
+            .iter()
+            .find(|r| r.preset == name && r.cells == cells)
+            .and_then(|r| r.far_wall_plateau)
+            .map(|p| p.noise)
+    };
+    for p in presets {
+        let mut prev: Option<f64> = None;
+        for r in square.iter().filter(|r| r.preset == p.name) {
+            let pl = r.far_wall_plateau;
+            let mean = pl.map(|x| x.mean);
+            let change = mean.zip(prev).map(|(m, q)| m - q);
+            let ratio = pl.zip(noise_of("modern", r.cells)).map(|(x, m)| x.noise / m);
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} |",
+                p.name,
+                r.cells,
+                f(mean, 4),
+                f(change, 4),
+                f(pl.map(|x| x.noise), 4),
+                f(ratio, 2)
+            );
+            prev = mean;
+        }
+    }
+    md += "\n";
+    let finest = square.iter().map(|r| r.cells).max().unwrap_or(0);
+    let curves: Vec<Curve> = square
+        .iter()
+        .filter(|r| r.cells == finest)
+        .map(|r| Curve::line(format!("{} a/l0={}", r.preset, r.cells), r.far_wall.clone()))
+        .collect();
+    md += &figure(
+        dir,
+        "far_wall_pressure.png",
+        "far-wall pressure, lowest gauge",
+        ("T = t·√(g/a)", "p / (ρ0 g a)"),
+        &curves,
+        (false, false),
+    )?;
+    Ok(md)
+}
+
+/// Section 5, the total energy of every square dam-break run.
 fn energy_section(dir: &Path, square: &[DamResult]) -> Result<String, String> {
     let energy: Vec<Curve> = square
         .iter()
@@ -529,13 +585,15 @@ fn energy_section(dir: &Path, square: &[DamResult]) -> Result<String, String> {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "\n## 5. Mass and mechanical energy\n\nE = E_kin + E_pot (per metre of depth, E_pot above the floor), relative to its start; the elastic energy of the weakly compressible fluid is not included. The tables above give the largest rise of E above E(0) (must not be clearly positive) and E at the end.\n"
+        "\n## 5. Mass and energy\n\nE = E_kin + E_pot + E_el (per metre of depth, E_pot above the floor, E_el = Σ m e(ρ) the elastic energy of the Tait EOS), relative to its start. What E loses is dissipated (viscosity, δ-SPH, the Riemann terms' dissipation, wall impacts). The tables above give the largest rise of E above E(0) (must stay below 0.1 %) and E at the end of the run (T = {} for the square column, {} for the 2:1).\n",
+        super::far_wall::T_END,
+        dambreak::TAU_END
     );
     md += &figure(
         dir,
         "energy_n2_1.png",
-        "mechanical energy, square dam break",
-        ("τ = t·√(g/a)", "(E_kin + E_pot) / E(0)"),
+        "total energy, square dam break",
+        ("τ = t·√(g/a)", "(E_kin + E_pot + E_el) / E(0)"),
         &energy,
         (false, false),
     )?;
