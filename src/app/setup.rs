@@ -159,6 +159,7 @@ pub fn insert_resources(
     world.insert_resource(PhysicsChoice {
         diffusion: s.density_diffusion,
         viscous: s.viscous_model,
+        gradient: s.kernel_gradient,
     });
     world.insert_resource(SceneFeatures(s.features.iter().cloned().collect()));
 }

@@ -4,7 +4,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use std::collections::BTreeSet;
 
-use crate::scene::{Diffusion, ViscousModel};
+use crate::scene::{Diffusion, KernelGradient, ViscousModel};
 
 /// Physical and numerical parameters, SI units, fixed for a run.
 #[derive(Resource, Clone, Debug)]
@@ -158,6 +158,8 @@ pub struct PhysicsChoice {
     pub diffusion: Diffusion,
     /// Viscous term.
     pub viscous: ViscousModel,
+    /// ∇W of the continuity and pressure terms.
+    pub gradient: KernelGradient,
 }
 
 /// The optional feature names a scene lists in `features`; run conditions test them.

@@ -5,6 +5,8 @@ pub mod cell_grid;
 pub mod diffusion;
 pub mod eos;
 pub mod kernels;
+pub mod lattice_gradient;
+pub mod moments;
 pub mod pair_term;
 pub mod solver_arrays;
 pub mod viscosity;

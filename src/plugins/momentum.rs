@@ -9,10 +9,11 @@ use crate::ecs::resources::{Features, PhysicsChoice, SimParams};
 use crate::ecs::sets::StageSystems;
 use crate::numerics::diffusion::{DiffusionTerm as _, Fourtakas, MolteniColagrossi};
 use crate::numerics::kernels::Kernel;
+use crate::numerics::lattice_gradient::LatticeGradient;
 use crate::numerics::pair_term::{PairTerm, term_names};
 use crate::numerics::viscosity::{Artificial, Morris, PaperLaminar, ViscousTerm as _};
 use crate::plugins::api::{SphPlugin, add_system};
-use crate::scene::{Diffusion, ViscousModel};
+use crate::scene::{Diffusion, KernelGradient, ViscousModel};
 use crate::systems::interactions::{PairTerms, interactions};
 
 /// The pair pass with kernel `K`, the scene's built-in terms, then the extra terms `X`.
@@ -42,7 +43,18 @@ impl<K: Kernel, X: PairTerm> MomentumPlugin<K, X> {
         }
     }
 
+    /// Registers the pass with the built-in terms `builtin`, followed by the lattice gradient
+    /// normalisation when the scene asks for it.
     fn register<B: PairTerm>(&self, world: &mut World, builtin: B) {
+        if world.resource::<PhysicsChoice>().gradient == KernelGradient::LatticeNormalised {
+            let norm = LatticeGradient::new::<K>(world.resource::<SimParams>());
+            self.register_terms(world, (builtin, norm));
+        } else {
+            self.register_terms(world, builtin);
+        }
+    }
+
+    fn register_terms<B: PairTerm>(&self, world: &mut World, builtin: B) {
         let mut extra = self.extra.clone();
         extra.init(world.resource::<SimParams>());
         let terms = (builtin, extra);

@@ -85,6 +85,17 @@ impl Boundary {
     }
 }
 
+/// How the pair pass takes ∇W in its continuity and pressure terms.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum KernelGradient {
+    /// ∇W as it is: the paper's.
+    #[default]
+    Plain,
+    /// ∇W divided by the first moment Σ V r ⊗ ∇W of the initial lattice, so that a linear
+    /// pressure (hydrostatics) is balanced exactly on it (numerics/lattice_gradient.rs).
+    LatticeNormalised,
+}
+
 /// Density diffusion added to the continuity equation (δ-SPH).
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq, Default)]
 pub enum Diffusion {
@@ -242,6 +253,9 @@ pub struct Scene {
     pub tank: Tank,
     /// The water column.
     pub column: Column,
+    /// ∇W of the continuity and pressure terms [Plain].
+    #[serde(default)]
+    pub kernel_gradient: KernelGradient,
     /// Wall treatment.
     #[serde(default = "defaults::boundary")]
     pub boundary: Boundary,

@@ -104,3 +104,61 @@ pub fn run(root: &Path, preset: &Preset, cells: u32, times: &[f64]) -> Result<Ta
         at,
     })
 }
+
+impl TankResult {
+    /// The largest max |u| / sqrt(g H) over the samples at t ≥ `after` s (after settling).
+    pub fn max_speed_after(&self, after: f64) -> f64 {
+        let scale = (9.81 * DEPTH).sqrt();
+        self.record
+            .samples
+            .iter()
+            .filter(|s| s.t >= after - 1e-12)
+            .map(|s| s.max_speed / scale)
+            .fold(0.0, f64::max)
+    }
+
+    /// The errors of the last snapshot (the end of the run), if the run got there.
+    pub fn last(&self) -> Option<&TankErrors> {
+        self.at.last()
+    }
+}
+
+/// Observed orders between successive resolutions: log(e_i / e_{i+1}) / log(n_{i+1} / n_i) for
+/// pairs (n = H / l0, e = error); one fewer than the points.
+pub fn observed_orders(points: &[(u32, f64)]) -> Vec<f64> {
+    points
+        .windows(2)
+        .map(|w| (w[0].1 / w[1].1).ln() / (w[1].0 as f64 / w[0].0 as f64).ln())
+        .collect()
+}
+
+/// A still-tank convergence study: one run per resolution and the observed orders of p L2.
+#[derive(Clone, Debug)]
+pub struct TankConvergence {
+    /// The runs, coarsest first.
+    pub runs: Vec<TankResult>,
+    /// Observed order of the p L2 error at the last time between successive runs.
+    pub p_l2_orders: Vec<f64>,
+}
+
+/// Runs the still tank with `preset` at each H / l0 in `cells` (coarsest first), measuring at
+/// `times` (s; the last ends each run), and computes the observed order of p L2 at the end.
+pub fn convergence(
+    root: &Path,
+    preset: &Preset,
+    cells: &[u32],
+    times: &[f64],
+) -> Result<TankConvergence, String> {
+    let runs = cells
+        .iter()
+        .map(|&c| run(root, preset, c, times))
+        .collect::<Result<Vec<_>, _>>()?;
+    let points: Vec<(u32, f64)> = runs
+        .iter()
+        .map(|r| (r.cells, r.last().map_or(f64::NAN, |e| e.p_l2)))
+        .collect();
+    Ok(TankConvergence {
+        p_l2_orders: observed_orders(&points),
+        runs,
+    })
+}
