@@ -125,7 +125,9 @@ fn observed_orders_are_the_log_ratio_of_successive_errors() {
 }
 
 /// The 10 s still-tank study (about 15 min on one core): `STILL_TANK_CELLS=10,20,40`,
-/// `STILL_TANK_SETS="boundary=Adami(3);kernel_gradient=LatticeNormalised"`.
+/// `STILL_TANK_SETS="boundary=Adami(3);kernel_gradient=Plain"` (overrides on
+/// scenes/still_tank.ron, which has `LatticeNormalised`), `STILL_TANK_END=10`,
+/// `STILL_TANK_PRESET=scenes/dambreak.ron` (the paper's physics; default scenes/still_tank.ron).
 #[test]
 #[ignore]
 fn still_tank_convergence_table() {
@@ -138,14 +140,27 @@ fn still_tank_convergence_table() {
     let sets = std::env::var("STILL_TANK_SETS").unwrap_or_default();
     let sets: Vec<&str> = sets.split(';').filter(|s| !s.is_empty()).collect();
     let end: f64 = std::env::var("STILL_TANK_END").map_or(10.0, |e| e.parse().unwrap());
-    let preset = Preset::file("still_tank", "scenes/still_tank.ron").variant("v", &sets);
-    let c = convergence(root, &preset, &cells, &[end]).unwrap();
+    let file =
+        std::env::var("STILL_TANK_PRESET").unwrap_or_else(|_| "scenes/still_tank.ron".into());
+    let preset = Preset::file("still_tank", &file).variant("v", &sets);
     println!("sets {sets:?}, end {end} s");
     println!(
         "H/l0 | p L2 | bottom p ratio | max |u|/sqrt(gH) at end | max after {} s | drift m",
         end / 2.0
     );
-    for r in &c.runs {
+    let mut points = Vec::new();
+    for &n in &cells {
+        // One run at a time, printed as it ends (`convergence` runs them all, for the report).
+        let times: Vec<f64> = std::env::var("STILL_TANK_TIMES").map_or(vec![end], |t| {
+            t.split(',').map(|v| v.trim().parse().unwrap()).collect()
+        });
+        let r = &convergence(root, &preset, &[n], &times).unwrap().runs[0];
+        for e in &r.at {
+            println!(
+                "  t {:.1} s: p L2 {:.4e}, bottom {:.5}, max |u| {:.3e}",
+                e.t, e.p_l2, e.p_bottom_ratio, e.max_speed
+            );
+        }
         let e = r.last().copied().unwrap_or_default();
         let after = r.max_speed_after(0.5 * end);
         println!(
@@ -158,6 +173,55 @@ fn still_tank_convergence_table() {
             e.surface_drift,
             r.record.failure
         );
+        points.push((n, e.p_l2));
     }
-    println!("observed orders of p L2: {:?}", c.p_l2_orders);
+    println!("observed orders of p L2: {:?}", observed_orders(&points));
+}
+
+#[test]
+fn adami_walls_extrapolate_the_hydrostatic_pressure_to_the_wall_particles() {
+    let s = TinyWorld::scene(&[
+        "kernel=WendlandC2",
+        "h_ratio=1.3",
+        "viscosity=0.0",
+        "sound_speed=FromDepth(100.0)",
+        "free_surface=Off",
+        "boundary=Adami(3)",
+        "tank=(length: 0.11, height: 0.1)",
+        "column=(width: 0.11, height: 0.1)",
+    ]);
+    let mut w = TinyWorld::from_scene(&s);
+    w.gather();
+    w.run(equation_of_state);
+    // Wipe the walls' start so the extrapolation alone sets them.
+    {
+        let mut a = w.world.resource_mut::<SolverArrays>();
+        for i in 0..a.len() {
+            if a.kind[i] == sph_ecs::ecs::components::Kind::Wall {
+                a.p[i] = 0.0;
+            }
+        }
+    }
+    w.run(sph_ecs::systems::wall_pressure::wall_pressure::<WendlandC2>);
+    let a = w.world.resource::<SolverArrays>();
+    let (rho0, g, depth) = (1000.0, 9.81, 0.1);
+    let mut worst: f64 = 0.0;
+    for i in 0..a.len() {
+        let x = a.pos[i];
+        // Floor particles under the middle of the tank, the two layers within the kernel's
+        // support (2.6 l0) of the fluid; the third has no fluid near and keeps p = 0.
+        if a.kind[i] == sph_ecs::ecs::components::Kind::Wall
+            && (-0.02..0.0).contains(&x.y)
+            && (0.03..0.08).contains(&x.x)
+        {
+            let exact = rho0 * g * (depth - x.y);
+            worst = worst.max((a.p[i] - exact).abs() / exact);
+        }
+    }
+    // Measured 9.0e-4 (first layer) and 1.6e-3 (second), both high: the hydrostatic term
+    // uses ρ_f, up to 1 % above ρ0 near the floor, over 1–2 l0 of extrapolation.
+    assert!(
+        worst > 0.0 && worst < 3e-3,
+        "worst wall pressure error {worst}"
+    );
 }
