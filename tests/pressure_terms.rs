@@ -62,7 +62,7 @@ fn kernel_correction_gives_a_linear_fields_exact_gradient_on_a_disordered_block(
         let sets = [
             &format!("kernel={kernel}")[..],
             &format!("h_ratio={h_ratio}")[..],
-            "kernel_correction=true",
+            "kernel_gradient=Renormalised",
         ];
         let (mut w, ids) = block(&sets, 0.2, |x| 1000.0 + 5.0 * x.x);
         let centre = ids[24];
@@ -84,7 +84,7 @@ fn kernel_correction_gives_a_linear_fields_exact_gradient_on_a_disordered_block(
 
 #[test]
 fn kernel_correction_is_the_identity_away_from_the_fluid_and_finite_at_its_edge() {
-    let (mut w, ids) = block(&["kernel_correction=true"], 0.0, |_| 1000.0);
+    let (mut w, ids) = block(&["kernel_gradient=Renormalised"], 0.0, |_| 1000.0);
     let wall = w.spawn(Kind::Wall, DVec2::new(0.0, 0.0), DVec2::ZERO, 1000.0);
     w.gather();
     w.run(kernel_correction::<CubicSpline>);
@@ -115,7 +115,7 @@ fn riemann_terms_conserve_momentum() {
         "pressure_term=Riemann",
         "gravity=0.0",
         "sound_speed=Fixed(20.0)",
-        "kernel_correction=true",
+        "kernel_gradient=Renormalised",
     ];
     let (mut w, ids) = block(&sets, 0.15, |x| 1000.0 + 200.0 * (x.x - 0.05).powi(2));
     // A converging flow: every particle moves towards the block's centre.
@@ -131,9 +131,12 @@ fn riemann_terms_conserve_momentum() {
         .clone();
     for renormalised in [false, true] {
         if renormalised {
-            riemann_rates(&mut w, &Riemann::<Renormalised>::new(&params));
+            riemann_rates(
+                &mut w,
+                &Riemann::<Renormalised>::new::<CubicSpline>(&params),
+            );
         } else {
-            riemann_rates(&mut w, &Riemann::<Plain>::new(&params));
+            riemann_rates(&mut w, &Riemann::<Plain>::new::<CubicSpline>(&params));
         }
         let a = w.world.resource::<SolverArrays>();
         let total: DVec2 = ids
@@ -160,7 +163,7 @@ fn riemann_star_state_is_symmetric_and_dissipates_only_when_approaching() {
         .world
         .resource::<sph_ecs::ecs::resources::SimParams>()
         .clone();
-    let r = Riemann::<Plain>::new(&p);
+    let r = Riemann::<Plain>::new::<CubicSpline>(&p);
     let e = DVec2::X;
     let (ua, ub) = (DVec2::new(0.3, 0.1), DVec2::new(-0.2, 0.4));
     let (ps, us) = r.star_state(100.0, 40.0, ua, ub, e);

@@ -14,7 +14,9 @@ use crate::ecs::resources::{
 use crate::numerics::eos::Tait;
 use crate::numerics::kernels::{ActiveKernel, Kernel};
 use crate::numerics::solver_arrays::SolverArrays;
-use crate::scene::{Boundary, Diffusion, FreeSurfaceChoice, IntegratorChoice, Scene, ViscousModel};
+use crate::scene::{
+    Boundary, Diffusion, FreeSurfaceChoice, IntegratorChoice, KernelGradient, Scene, ViscousModel,
+};
 use crate::systems::health::Health;
 use crate::systems::neighbours::GatherScratch;
 
@@ -124,7 +126,7 @@ pub fn scene_features(s: &Scene, has_ghosts: bool) -> Features {
         free_surface: matches!(s.free_surface, FreeSurfaceChoice::DensityThreshold(_)),
         adaptive_dt: matches!(s.time_stepping, crate::scene::TimeStepping::Adaptive(_)),
         no_slip: s.no_slip && s.boundary != Boundary::NoWalls,
-        kernel_correction: s.kernel_correction,
+        kernel_correction: s.kernel_gradient == KernelGradient::Renormalised,
     }
 }
 
@@ -172,7 +174,7 @@ pub fn insert_resources(
         diffusion: s.density_diffusion,
         viscous: s.viscous_model,
         pressure: s.pressure_term,
-        kernel_correction: s.kernel_correction,
+        gradient: s.kernel_gradient,
     });
     world.insert_resource(SceneFeatures(s.features.iter().cloned().collect()));
 }

@@ -68,7 +68,7 @@ impl RunWhen {
             RunWhen::FreeSurface => "free_surface: Off",
             RunWhen::AdaptiveDt => "time_stepping: Fixed",
             RunWhen::NoSlip => "slip walls (no_slip: false)",
-            RunWhen::KernelCorrection => "kernel_correction: false",
+            RunWhen::KernelCorrection => "kernel_gradient is not Renormalised",
             RunWhen::Feature(_) => "the feature is not in the scene's `features` list",
         }
     }

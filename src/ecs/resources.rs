@@ -4,7 +4,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use std::collections::BTreeSet;
 
-use crate::scene::{Diffusion, PressureTerm, ViscousModel};
+use crate::scene::{Diffusion, KernelGradient, PressureTerm, ViscousModel};
 
 /// Physical and numerical parameters, SI units, fixed for a run.
 #[derive(Resource, Clone, Debug)]
@@ -212,8 +212,8 @@ pub struct PhysicsChoice {
     pub viscous: ViscousModel,
     /// Continuity and pressure terms.
     pub pressure: PressureTerm,
-    /// Whether ∇W is renormalised.
-    pub kernel_correction: bool,
+    /// ∇W of the continuity and pressure terms.
+    pub gradient: KernelGradient,
 }
 
 /// The optional feature names a scene lists in `features`; run conditions test them.

@@ -15,7 +15,7 @@ impl PairTerm for CorrectedGradient {
     const BASE: bool = false;
     #[inline(always)]
     fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2) {
-        let g = Renormalised::grad(p);
+        let g = Renormalised.grad(p);
         let arr = p.arrays;
         *drho += p.m_b * (arr.vel[p.a] - arr.vel[p.b]).dot(g);
         *acc -= g * (p.m_b * (arr.p_rho2[p.a] + arr.p_rho2[p.b]));

@@ -5,7 +5,9 @@
 
 use glam::{DMat2, DVec2};
 
+use crate::ecs::resources::SimParams;
 use crate::numerics::kernels::Kernel;
+use crate::numerics::moments::lattice_first_moment;
 use crate::numerics::pair_term::Pair;
 
 /// Below this fraction of the full lattice's det M the support is too truncated (a free surface
@@ -22,26 +24,10 @@ pub fn moment_term(vol_b: f64, grad: DVec2, rab: DVec2) -> DMat2 {
     DMat2::from_cols(grad * d.x, grad * d.y)
 }
 
-/// det M of a full square lattice of spacing `l0` (volumes l0²): the scale [`correction_from_moment`]
-/// measures a truncated support against (0.72 for the paper's cubic spline at h = 0.8 l0).
-pub fn lattice_moment_det<K: Kernel>(kernel: &K, l0: f64) -> f64 {
-    let n = (kernel.support() / l0).ceil() as i32;
-    let mut m = DMat2::ZERO;
-    for j in -n..=n {
-        for i in -n..=n {
-            let rab = DVec2::new(i as f64, j as f64) * -l0;
-            let r = rab.length();
-            if r < kernel.support() {
-                m += moment_term(l0 * l0, kernel.grad(rab, r), rab);
-            }
-        }
-    }
-    m.determinant()
-}
-
 /// L = M⁻¹ where M is well conditioned, blending smoothly to the identity as det M falls from
-/// [`DET_TRUSTED`] to [`DET_DROPPED`] of the full lattice's `det_full`, so a particle reaching
-/// the free surface is not kicked.
+/// [`DET_TRUSTED`] to [`DET_DROPPED`] of the full lattice's `det_full` (see
+/// [`crate::numerics::moments::lattice_first_moment`]), so a particle reaching the free surface
+/// is not kicked.
 pub fn correction_from_moment(m: DMat2, det_full: f64) -> DMat2 {
     let det = m.determinant() / det_full;
     if det <= DET_DROPPED || !det.is_finite() {
@@ -56,12 +42,15 @@ pub fn correction_from_moment(m: DMat2, det_full: f64) -> DMat2 {
     inv * w + DMat2::IDENTITY * (1.0 - w)
 }
 
-/// How a pair term takes ∇W: as the kernel gives it, or renormalised.
+/// How a pair term takes ∇W: as the kernel gives it, over the lattice's first moment, or
+/// renormalised per particle.
 pub trait GradientCorrection: Copy + Send + Sync + 'static {
     /// Name shown in the plan.
     const NAME: &'static str;
+    /// The correction for kernel `K` and the run's spacing and h.
+    fn new<K: Kernel>(params: &SimParams) -> Self;
     /// The gradient the pair's continuity and pressure terms use.
-    fn grad(p: &Pair) -> DVec2;
+    fn grad(&self, p: &Pair) -> DVec2;
 }
 
 /// ∇W as the kernel gives it.
@@ -70,9 +59,32 @@ pub struct Plain;
 
 impl GradientCorrection for Plain {
     const NAME: &'static str = "";
+    fn new<K: Kernel>(_: &SimParams) -> Self {
+        Plain
+    }
     #[inline(always)]
-    fn grad(p: &Pair) -> DVec2 {
+    fn grad(&self, p: &Pair) -> DVec2 {
         p.grad
+    }
+}
+
+/// ∇W / M with M the first moment of the initial lattice (one constant: it corrects the
+/// lattice's bias, not a disordered neighbourhood).
+#[derive(Clone, Copy, Debug)]
+pub struct Lattice {
+    inv_m: f64,
+}
+
+impl GradientCorrection for Lattice {
+    const NAME: &'static str = " (lattice-normalised ∇W)";
+    fn new<K: Kernel>(params: &SimParams) -> Self {
+        Lattice {
+            inv_m: 1.0 / lattice_first_moment::<K>(params.spacing, params.h).y_axis.y,
+        }
+    }
+    #[inline(always)]
+    fn grad(&self, p: &Pair) -> DVec2 {
+        p.grad * self.inv_m
     }
 }
 
@@ -83,8 +95,11 @@ pub struct Renormalised;
 
 impl GradientCorrection for Renormalised {
     const NAME: &'static str = " (renormalised ∇W)";
+    fn new<K: Kernel>(_: &SimParams) -> Self {
+        Renormalised
+    }
     #[inline(always)]
-    fn grad(p: &Pair) -> DVec2 {
+    fn grad(&self, p: &Pair) -> DVec2 {
         let (la, lb) = (p.arrays.kgc[p.a], p.arrays.kgc[p.b]);
         let l = la + (lb - la) * (0.5 * p.fluid_b);
         l * p.grad

@@ -7,6 +7,8 @@ pub mod diffusion;
 pub mod eos;
 pub mod kernel_correction;
 pub mod kernels;
+pub mod lattice_gradient;
+pub mod moments;
 pub mod pair_term;
 pub mod riemann;
 pub mod solver_arrays;

@@ -7,10 +7,10 @@
 //! without the shear dissipation of artificial viscosity.
 
 use glam::DVec2;
-use std::marker::PhantomData;
 
 use crate::ecs::resources::SimParams;
 use crate::numerics::kernel_correction::GradientCorrection;
+use crate::numerics::kernels::Kernel;
 use crate::numerics::pair_term::{Pair, PairTerm};
 
 /// The limiter's slope: full acoustic dissipation from ΔU = c0/3 on.
@@ -23,16 +23,16 @@ pub struct Riemann<G: GradientCorrection> {
     impedance: f64,
     /// 1/c0, s/m.
     inv_c: f64,
-    grad: PhantomData<G>,
+    grad: G,
 }
 
 impl<G: GradientCorrection> Riemann<G> {
-    /// The terms for the run's ρ0 and sound speed.
-    pub fn new(params: &SimParams) -> Self {
+    /// The terms for the run's ρ0 and sound speed, with kernel `K`'s gradient correction.
+    pub fn new<K: Kernel>(params: &SimParams) -> Self {
         Riemann {
             impedance: params.rho0 * params.sound_speed,
             inv_c: 1.0 / params.sound_speed,
-            grad: PhantomData,
+            grad: G::new::<K>(params),
         }
     }
 
@@ -62,15 +62,19 @@ impl<G: GradientCorrection> PairTerm for Riemann<G> {
         // holds the fluid off the wall, it would pull the fluid's density up to the wall's
         // (as δ-SPH would, which is why that too acts between fluid particles only).
         u_star -= e * ((1.0 - p.fluid_b) * (arr.p[p.a] - arr.p[p.b]) / (2.0 * self.impedance));
-        let g = G::grad(p);
+        let g = self.grad.grad(p);
         *drho += 2.0 * p.rho_a * p.vol_b * (ua - u_star).dot(g);
         *acc -= g * (2.0 * p.m_b * p_star / (p.rho_a * p.rho_b));
     }
     fn names(&self, out: &mut Vec<&'static str>) {
-        out.push(if G::NAME.is_empty() {
-            "Riemann continuity and pressure (Zhang et al. 2017)"
-        } else {
-            "Riemann continuity and pressure (Zhang et al. 2017), renormalised ∇W"
-        });
+        out.push("Riemann continuity and pressure (Zhang et al. 2017)");
+        if !G::NAME.is_empty() {
+            out.push(
+                G::NAME
+                    .trim_start()
+                    .trim_start_matches('(')
+                    .trim_end_matches(')'),
+            );
+        }
     }
 }

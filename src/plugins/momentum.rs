@@ -9,14 +9,15 @@ use crate::ecs::resources::{Features, PhysicsChoice, SimParams};
 use crate::ecs::sets::StageSystems;
 use crate::numerics::corrected::CorrectedGradient;
 use crate::numerics::diffusion::{DiffusionTerm as _, Fourtakas, MolteniColagrossi};
-use crate::numerics::kernel_correction::{Plain, Renormalised};
+use crate::numerics::kernel_correction::{Lattice, Plain, Renormalised};
 use crate::numerics::kernels::Kernel;
+use crate::numerics::lattice_gradient::LatticeGradient;
 use crate::numerics::pair_term::{PairTerm, term_names};
 use crate::numerics::riemann::Riemann;
 use crate::numerics::viscosity::{Artificial, Morris, PaperLaminar, ViscousTerm as _};
 use crate::numerics::wall_viscosity::MorrisWalls;
 use crate::plugins::api::{SphPlugin, add_system};
-use crate::scene::{Diffusion, PressureTerm, ViscousModel};
+use crate::scene::{Diffusion, KernelGradient, PressureTerm, ViscousModel};
 use crate::systems::interactions::{PairTerms, interactions};
 
 /// The pair pass with kernel `K`, the scene's built-in terms, then the extra terms `X`.
@@ -53,15 +54,24 @@ impl<K: Kernel, X: PairTerm> MomentumPlugin<K, X> {
     /// own standard terms).
     fn register<B: PairTerm>(&self, world: &mut World, rest: B) {
         let choice = *world.resource::<PhysicsChoice>();
-        let params = world.resource::<SimParams>().clone();
-        match (choice.pressure, choice.kernel_correction) {
-            (PressureTerm::Standard, false) => self.register_terms(world, rest),
-            (PressureTerm::Standard, true) => self.register_terms(world, (CorrectedGradient, rest)),
-            (PressureTerm::Riemann, false) => {
-                self.register_terms(world, (Riemann::<Plain>::new(&params), rest))
+        let p = world.resource::<SimParams>().clone();
+        use KernelGradient as G;
+        match (choice.pressure, choice.gradient) {
+            (PressureTerm::Standard, G::Plain) => self.register_terms(world, rest),
+            (PressureTerm::Standard, G::LatticeNormalised) => {
+                self.register_terms(world, (rest, LatticeGradient::new::<K>(&p)))
             }
-            (PressureTerm::Riemann, true) => {
-                self.register_terms(world, (Riemann::<Renormalised>::new(&params), rest))
+            (PressureTerm::Standard, G::Renormalised) => {
+                self.register_terms(world, (CorrectedGradient, rest))
+            }
+            (PressureTerm::Riemann, G::Plain) => {
+                self.register_terms(world, (Riemann::<Plain>::new::<K>(&p), rest))
+            }
+            (PressureTerm::Riemann, G::LatticeNormalised) => {
+                self.register_terms(world, (Riemann::<Lattice>::new::<K>(&p), rest))
+            }
+            (PressureTerm::Riemann, G::Renormalised) => {
+                self.register_terms(world, (Riemann::<Renormalised>::new::<K>(&p), rest))
             }
         }
     }

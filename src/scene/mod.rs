@@ -85,6 +85,20 @@ impl Boundary {
     }
 }
 
+/// How the pair pass takes ∇W in its continuity and pressure terms.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum KernelGradient {
+    /// ∇W as it is: the paper's.
+    #[default]
+    Plain,
+    /// ∇W divided by the first moment Σ V r ⊗ ∇W of the initial lattice, so that a linear
+    /// pressure (hydrostatics) is balanced exactly on it (numerics/lattice_gradient.rs).
+    LatticeNormalised,
+    /// ∇W renormalised per particle (Bonet & Lok 1999): L_a = M_a⁻¹ from the particle's own
+    /// neighbourhood, exact for a linear field on any layout (numerics/kernel_correction.rs).
+    Renormalised,
+}
+
 /// Density diffusion added to the continuity equation (δ-SPH).
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq, Default)]
 pub enum Diffusion {
@@ -232,9 +246,6 @@ pub struct Scene {
     /// Continuity and pressure terms \[Standard\].
     #[serde(default)]
     pub pressure_term: PressureTerm,
-    /// Renormalise ∇W in the continuity and pressure terms (kernel-gradient correction) \[false\].
-    #[serde(default)]
-    pub kernel_correction: bool,
     /// Time integrator.
     #[serde(default)]
     pub integrator: IntegratorChoice,
@@ -264,6 +275,9 @@ pub struct Scene {
     pub tank: Tank,
     /// The water column.
     pub column: Column,
+    /// ∇W of the continuity and pressure terms [Plain].
+    #[serde(default)]
+    pub kernel_gradient: KernelGradient,
     /// Wall treatment.
     #[serde(default = "defaults::boundary")]
     pub boundary: Boundary,

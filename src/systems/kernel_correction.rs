@@ -8,8 +8,9 @@ use rayon::prelude::*;
 
 use crate::ecs::components::Kind;
 use crate::ecs::resources::SimParams;
-use crate::numerics::kernel_correction::{correction_from_moment, lattice_moment_det, moment_term};
+use crate::numerics::kernel_correction::{correction_from_moment, moment_term};
 use crate::numerics::kernels::Kernel;
+use crate::numerics::moments::lattice_first_moment;
 use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 use crate::systems::periodic::PeriodicBox;
 
@@ -31,7 +32,7 @@ pub fn kernel_correction_stage<K: Kernel>(
     periodic: Option<&PeriodicBox>,
 ) {
     let kernel = K::new(params.h);
-    let det_full = lattice_moment_det(&kernel, params.spacing);
+    let det_full = lattice_first_moment::<K>(params.spacing, params.h).determinant();
     let mut kgc = std::mem::take(&mut arrays.kgc);
     kgc.resize(arrays.len(), DMat2::IDENTITY);
     let a = &*arrays;

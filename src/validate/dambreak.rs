@@ -121,7 +121,9 @@ pub fn run(
     ];
     if n2 == 1 {
         let (x, y) = far_wall::GAUGE;
-        sets.push(format!("gauges=[Pressure(name: \"far_wall\", x: {x}, y: {y})]"));
+        sets.push(format!(
+            "gauges=[Pressure(name: \"far_wall\", x: {x}, y: {y})]"
+        ));
     }
     let mut scene = scene_at(root, preset, &sets, Some(a / cells as f64))?;
     // Gauge rows at the sampling rate below.

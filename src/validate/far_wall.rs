@@ -63,6 +63,9 @@ mod tests {
         let p = plateau(&noisy).unwrap();
         assert!((p.mean - 0.8).abs() < 0.01, "{p:?}");
         assert!((p.noise - 0.1).abs() < 0.01, "{p:?}");
-        assert!(plateau(&smooth[..400]).is_none(), "the window is not reached");
+        assert!(
+            plateau(&smooth[..400]).is_none(),
+            "the window is not reached"
+        );
     }
 }

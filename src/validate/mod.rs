@@ -189,10 +189,7 @@ pub fn run_scene(scene: &Scene, label: &str, sample_every: f64, snap_times: &[f6
         }
     }
     rec.wall = started.elapsed().as_secs_f64();
-    if let Some(log) = sim
-        .world
-        .get_resource::<crate::systems::gauges::GaugeLog>()
-    {
+    if let Some(log) = sim.world.get_resource::<crate::systems::gauges::GaugeLog>() {
         rec.gauges = log.rows.clone();
     }
     let last = sim.snapshot();

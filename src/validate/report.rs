@@ -523,7 +523,11 @@ fn convergence_rows(md: &mut String, name: &str, runs: &[&DamResult]) {
 
 /// Section 4b, the far-wall gauge of the square dam break: plateau mean (converging?) and
 /// noise per preset and resolution, the noise against the modern preset's, and the series.
-fn far_wall_section(dir: &Path, presets: &[Preset], square: &[DamResult]) -> Result<String, String> {
+fn far_wall_section(
+    dir: &Path,
+    presets: &[Preset],
+    square: &[DamResult],
+) -> Result<String, String> {
     use super::far_wall::{GAUGE, PLATEAU, SMOOTHING};
     let mut md = String::new();
     let _ = writeln!(
@@ -544,7 +548,9 @@ fn far_wall_section(dir: &Path, presets: &[Preset], square: &[DamResult]) -> Res
             let pl = r.far_wall_plateau;
             let mean = pl.map(|x| x.mean);
             let change = mean.zip(prev).map(|(m, q)| m - q);
-            let ratio = pl.zip(noise_of("modern", r.cells)).map(|(x, m)| x.noise / m);
+            let ratio = pl
+                .zip(noise_of("modern", r.cells))
+                .map(|(x, m)| x.noise / m);
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {} | {} | {} |",
