@@ -103,7 +103,9 @@ fn plan_says_why_systems_are_skipped() {
             adami_walls: false,
             adaptive_dt: false,
             no_slip: false,
-            free_surface: false
+            free_surface: false,
+            shifting: false,
+            surface_geometry: false,
         }
     );
     let text = dry.into_simulation().plan();
@@ -148,6 +150,8 @@ fn skipped_systems_do_not_run() {
         adaptive_dt: false,
         no_slip: false,
         free_surface: true,
+        shifting: false,
+        surface_geometry: false,
     });
     let wall = w.spawn(
         sph_ecs::ecs::components::Kind::Wall,
@@ -166,6 +170,8 @@ fn skipped_systems_do_not_run() {
         adaptive_dt: false,
         no_slip: false,
         free_surface: true,
+        shifting: false,
+        surface_geometry: false,
     });
     w.step();
     assert_eq!(

@@ -113,6 +113,8 @@ pub fn scene_features(s: &Scene, has_ghosts: bool) -> Features {
         free_surface: matches!(s.free_surface, FreeSurfaceChoice::DensityThreshold(_)),
         adaptive_dt: matches!(s.time_stepping, crate::scene::TimeStepping::Adaptive(_)),
         no_slip: s.no_slip && s.boundary != Boundary::NoWalls,
+        shifting: s.shifting != crate::scene::Shifting::Off,
+        surface_geometry: s.surface_detection != crate::scene::SurfaceDetection::Off,
     }
 }
 
@@ -161,6 +163,10 @@ pub fn insert_resources(
         viscous: s.viscous_model,
     });
     world.insert_resource(SceneFeatures(s.features.iter().cloned().collect()));
+    world.insert_resource(crate::ecs::resources::RegularisationChoice {
+        shifting: s.shifting,
+        surface: s.surface_detection,
+    });
 }
 
 /// The particle mass of eq. (17) for a scene's kernel and spacing.

@@ -30,6 +30,10 @@ pub enum RunWhen {
     AdaptiveDt,
     /// Walls are no-slip.
     NoSlip,
+    /// Particle shifting is on.
+    Shifting,
+    /// The geometric free-surface detection is on.
+    SurfaceGeometry,
     /// The scene names this optional feature in its `features` list.
     Feature(&'static str),
 }
@@ -47,6 +51,8 @@ impl RunWhen {
             RunWhen::FreeSurface => f.free_surface,
             RunWhen::AdaptiveDt => f.adaptive_dt,
             RunWhen::NoSlip => f.no_slip,
+            RunWhen::Shifting => f.shifting,
+            RunWhen::SurfaceGeometry => f.surface_geometry,
             RunWhen::Feature(name) => named.has(name),
         }
     }
@@ -65,6 +71,8 @@ impl RunWhen {
             RunWhen::FreeSurface => "free_surface: Off",
             RunWhen::AdaptiveDt => "time_stepping: Fixed",
             RunWhen::NoSlip => "slip walls (no_slip: false)",
+            RunWhen::Shifting => "shifting: Off",
+            RunWhen::SurfaceGeometry => "surface_detection: Off",
             RunWhen::Feature(_) => "the feature is not in the scene's `features` list",
         }
     }

@@ -4,7 +4,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use std::collections::BTreeSet;
 
-use crate::scene::{Diffusion, ViscousModel};
+use crate::scene::{Diffusion, Shifting, SurfaceDetection, ViscousModel};
 
 /// Physical and numerical parameters, SI units, fixed for a run.
 #[derive(Resource, Clone, Debug)]
@@ -97,6 +97,10 @@ pub struct Features {
     pub adaptive_dt: bool,
     /// Walls are no-slip (their viscous velocity is extrapolated).
     pub no_slip: bool,
+    /// Particle shifting is on.
+    pub shifting: bool,
+    /// The geometric free-surface detection is on.
+    pub surface_geometry: bool,
 }
 
 /// The integrator stage being evaluated (a symplectic step evaluates forces twice).
@@ -158,6 +162,15 @@ pub struct PhysicsChoice {
     pub diffusion: Diffusion,
     /// Viscous term.
     pub viscous: ViscousModel,
+}
+
+/// The scene's particle regularisation: the shifting and the surface detection it needs.
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Default)]
+pub struct RegularisationChoice {
+    /// Particle shifting.
+    pub shifting: Shifting,
+    /// Geometric free-surface detection.
+    pub surface: SurfaceDetection,
 }
 
 /// The optional feature names a scene lists in `features`; run conditions test them.

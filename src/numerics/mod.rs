@@ -6,5 +6,7 @@ pub mod diffusion;
 pub mod eos;
 pub mod kernels;
 pub mod pair_term;
+pub mod shifting;
 pub mod solver_arrays;
+pub mod surface_geometry;
 pub mod viscosity;

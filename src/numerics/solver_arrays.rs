@@ -108,6 +108,9 @@ pub struct SolverArrays {
     pub mode: NeighbourMode,
     /// The neighbour lists of [`NeighbourMode::Lists`].
     pub lists: NeighbourLists,
+    /// How far, m, a system may move particles between the neighbour refresh and the first
+    /// stage (the particle shifting's limit), so the lists kept are still exact; 0 without one.
+    pub move_allowance: f64,
 }
 
 /// Reorders `v` so that `new[slot] = old[order[slot]]`; arrays of another length are left alone
@@ -288,7 +291,8 @@ impl SolverArrays {
                     || (0.0, 0.0, true),
                     |a, b| (a.0.max(b.0), a.1.max(b.1), a.2 && b.2),
                 );
-            if finite && d2max.sqrt() + 0.5 * dt * v2max.sqrt() <= half {
+            let reach = d2max.sqrt() + 0.5 * dt * v2max.sqrt() + self.move_allowance;
+            if finite && reach <= half {
                 self.lists.reuses += 1;
                 return Ok(false);
             }

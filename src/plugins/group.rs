@@ -7,7 +7,7 @@ use crate::plugins::{
     density::DensityPlugin, free_surface::FreeSurfacePlugin, gauges::GaugesPlugin,
     ghosts::GhostsPlugin, health::HealthPlugin, integrator::IntegratorPlugin,
     momentum::MomentumPlugin, neighbours::NeighboursPlugin, obstacles::ObstaclesPlugin,
-    periodic::PeriodicPlugin, writeback::WritebackPlugin,
+    periodic::PeriodicPlugin, shifting::ShiftingPlugin, writeback::WritebackPlugin,
 };
 
 /// An ordered list of plugins; systems of one set run in the order their plugins add them.
@@ -54,7 +54,8 @@ impl PluginGroup {
 
 /// The built-in physics for kernel `K`, with `extra` pair terms in the interaction loop:
 /// neighbours, density, ghosts, free surface, momentum, integrator, health, writeback,
-/// periodic, obstacles, gauges (the last three build nothing for a scene without them).
+/// periodic, obstacles, gauges (these three build nothing for a scene without them), shifting
+/// (registered always, skipped unless the scene asks for it).
 pub fn builtin_plugins<K: Kernel, X: PairTerm>(extra: X) -> PluginGroup {
     PluginGroup::default()
         .with(NeighboursPlugin)
@@ -68,4 +69,5 @@ pub fn builtin_plugins<K: Kernel, X: PairTerm>(extra: X) -> PluginGroup {
         .with(PeriodicPlugin)
         .with(ObstaclesPlugin)
         .with(GaugesPlugin)
+        .with(ShiftingPlugin::<K>::default())
 }

@@ -12,4 +12,5 @@ pub mod momentum;
 pub mod neighbours;
 pub mod obstacles;
 pub mod periodic;
+pub mod shifting;
 pub mod writeback;

@@ -162,6 +162,51 @@ pub enum FreeSurfaceChoice {
     Off,
 }
 
+/// Geometric free-surface detection (Marrone et al. 2010). It marks surface particles and their
+/// outward normals for the particle shifting only; the pressure condition stays `free_surface`'s.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SurfaceDetection {
+    /// No detection.
+    #[default]
+    Off,
+    /// λ (smallest eigenvalue of the renormalisation matrix) ≤ 0.2: surface; ≤ 0.75: surface
+    /// unless a neighbour lies in the scan cone along the normal; above: interior.
+    Geometric,
+}
+
+/// Particle shifting: regularises the particle distribution after each step.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Default)]
+pub enum Shifting {
+    /// No shifting.
+    #[default]
+    Off,
+    /// δ+-SPH shifting (Sun et al. 2017) in the form of Lind et al. (2012).
+    DeltaPlus(ShiftOptions),
+}
+
+/// The parameters of δ+-SPH shifting,
+/// δr = −C h² Σ_b V_b (1 + R (W_ab/W(l0))^n) ∇W_ab, limited to `max_shift`·h.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ShiftOptions {
+    /// `None`: Sun's scaling C = 4·CFL·Ma = 4 u_max Δt / h (u_max the fastest fluid particle of
+    /// the step); `Some(c)`: a constant C (Lind et al. use 0.5) \[None\].
+    #[serde(default)]
+    pub coefficient: Option<f64>,
+    /// R of the anti-clumping term \[0.2\].
+    #[serde(default = "defaults::shift_r")]
+    pub r: f64,
+    /// Exponent n of the anti-clumping term \[4\].
+    #[serde(default = "defaults::shift_n")]
+    pub n: u32,
+    /// Largest shift per step as a fraction of h \[0.05\].
+    #[serde(default = "defaults::max_shift")]
+    pub max_shift: f64,
+    /// Corrects the velocity to the shifted position, u += (∇u)·δr \[false\].
+    #[serde(default)]
+    pub velocity_correction: bool,
+}
+
 /// The tank: left wall at x = 0, floor at y = 0, right wall at x = length.
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -279,6 +324,12 @@ pub struct Scene {
     /// The fluid's state at t = 0 \[Still\].
     #[serde(default)]
     pub initial_flow: InitialFlow,
+    /// Geometric free-surface detection for the shifting \[Off\].
+    #[serde(default)]
+    pub surface_detection: SurfaceDetection,
+    /// Particle shifting \[Off\].
+    #[serde(default)]
+    pub shifting: Shifting,
     /// Health checks and what to do when one fails.
     #[serde(default)]
     pub health: crate::scene::health::HealthConfig,
@@ -312,6 +363,15 @@ mod defaults {
     }
     pub fn free_surface() -> FreeSurfaceChoice {
         FreeSurfaceChoice::DensityThreshold(0.99)
+    }
+    pub fn shift_r() -> f64 {
+        0.2
+    }
+    pub fn shift_n() -> u32 {
+        4
+    }
+    pub fn max_shift() -> f64 {
+        0.05
     }
 }
 
@@ -527,6 +587,16 @@ impl Scene {
         (self.gravity / self.column.height).sqrt()
     }
 
+    /// Whether the fluid fills a box closed (or wrapped) on every side, so it has no free surface.
+    pub fn fluid_fills_closed_box(&self) -> bool {
+        let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+        let walls = self.boundary != Boundary::NoWalls;
+        same(self.column.width, self.tank.length)
+            && same(self.column.height, self.tank.height)
+            && (self.periodic.x || walls)
+            && (self.periodic.y || (walls && self.ceiling))
+    }
+
     /// Smoothing length h, m.
     pub fn h(&self) -> f64 {
         self.h_ratio * self.spacing
@@ -595,6 +665,7 @@ fn check(s: &Scene) -> Check {
     check_diffusion_and_viscosity(s)?;
     check_stepping_and_integrator(s)?;
     check_free_surface(s)?;
+    check_shifting(s)?;
     check_time_step(s)?;
     check_end_and_output(s)?;
     s.health.check()?;
@@ -854,6 +925,33 @@ fn check_free_surface(s: &Scene) -> Check {
         return Err((
             "free_surface",
             format!("the free-surface threshold β must be in (0.5, 1], got {b}"),
+        ));
+    }
+    Ok(())
+}
+
+/// The shifting's parameters, and a surface detection wherever the fluid may have a surface.
+fn check_shifting(s: &Scene) -> Check {
+    let Shifting::DeltaPlus(o) = s.shifting else {
+        return Ok(());
+    };
+    let c_ok = o
+        .coefficient
+        .is_none_or(|c| c.is_finite() && c > 0.0 && c <= 10.0);
+    let r_ok = o.r.is_finite() && (0.0..=1.0).contains(&o.r) && o.n <= 16;
+    let m_ok = o.max_shift.is_finite() && o.max_shift > 0.0 && o.max_shift <= 0.25;
+    if !(c_ok && r_ok && m_ok) {
+        return Err((
+            "shifting",
+            format!(
+                "shifting needs 0 < coefficient ≤ 10, R in [0, 1], n ≤ 16 and 0 < max_shift ≤ 0.25 (of h), got {o:?}"
+            ),
+        ));
+    }
+    if s.surface_detection == SurfaceDetection::Off && !s.fluid_fills_closed_box() {
+        return Err((
+            "shifting",
+            "shifting a fluid with a free surface needs surface_detection: Geometric (else surface particles are pushed out of the fluid)".to_string(),
         ));
     }
     Ok(())

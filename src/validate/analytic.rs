@@ -21,6 +21,9 @@ pub struct AnalyticResult {
     /// A second figure: the kinetic-energy error for Taylor–Green, the centre-speed ratio for
     /// Poiseuille.
     pub other: f64,
+    /// Taylor–Green only: the decay rate of max |u| fitted over t ≤ 2 s, 1/s, and its relative
+    /// error against 8π²/Re.
+    pub decay_rate: Option<(f64, f64)>,
 }
 
 fn load(root: &Path, file: &str, sets: &[String]) -> Result<crate::scene::Scene, String> {
@@ -37,39 +40,90 @@ fn run_to_end(sim: &mut Simulation, steps: u64) -> Result<f64, String> {
     Ok(t.elapsed().as_secs_f64())
 }
 
-/// Taylor–Green at `cells` particles across the unit box, to t = 1 s: relative error of max |u|
-/// and of the kinetic energy against the exact decay.
+/// Kinetic energy and max |u| of the fluid.
+fn energy_and_max_speed(sim: &mut Simulation) -> (f64, f64) {
+    let mut q = sim.world.query::<(&Kind, &Velocity, &Mass)>();
+    q.iter(&sim.world)
+        .filter(|r| *r.0 == Kind::Fluid)
+        .fold((0.0, 0.0f64), |(e, u), (_, v, m)| {
+            (e + 0.5 * m.0 * v.0.length_squared(), u.max(v.0.length()))
+        })
+}
+
+/// The slope of the least-squares line through (t, ln y): minus the exponential decay rate.
+pub fn log_slope(samples: &[(f64, f64)]) -> f64 {
+    let n = samples.len() as f64;
+    let (st, sl) = samples
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (t, y)| (a + t, b + y.ln()));
+    let (mt, ml) = (st / n, sl / n);
+    let (num, den) = samples.iter().fold((0.0, 0.0), |(a, b), (t, y)| {
+        (a + (t - mt) * (y.ln() - ml), b + (t - mt) * (t - mt))
+    });
+    num / den
+}
+
+/// Taylor–Green at `cells` particles across the unit box, to t = 2 s: relative errors of max |u|
+/// and of the kinetic energy at t = 1 s against the exact decay, and the decay rate of max |u|
+/// fitted to samples every ~0.02 s over t ≤ 2 s against 8π²/Re.
 pub fn taylor_green(root: &Path, cells: u32) -> Result<AnalyticResult, String> {
+    taylor_green_with(root, cells, &[])
+}
+
+/// [`taylor_green`] with further `--set` edits of the scene (to compare options).
+pub fn taylor_green_with(
+    root: &Path,
+    cells: u32,
+    edits: &[String],
+) -> Result<AnalyticResult, String> {
     let l0 = 1.0 / cells as f64;
+    let dt = 6e-4 * l0 / 0.02;
     // Δt scales with l0 from the scene's 6e-4 s at l0 = 0.02 m.
-    let sets = [
+    let mut sets = vec![
         format!("spacing={l0:e}"),
-        format!("time_step={:e}", 6e-4 * l0 / 0.02),
+        format!("time_step={dt:e}"),
+        "end=Seconds(2.0)".into(),
         "snapshots=[]".into(),
     ];
+    sets.extend_from_slice(edits);
     let scene = load(root, "taylor_green.ron", &sets)?;
     let mut sim = Simulation::new(&scene);
-    let ek = |sim: &mut Simulation| -> (f64, f64) {
-        let mut q = sim.world.query::<(&Kind, &Velocity, &Mass)>();
-        q.iter(&sim.world)
-            .filter(|r| *r.0 == Kind::Fluid)
-            .fold((0.0, 0.0f64), |(e, u), (_, v, m)| {
-                (e + 0.5 * m.0 * v.0.length_squared(), u.max(v.0.length()))
-            })
-    };
-    let (e0, u0) = ek(&mut sim);
+    let (e0, u0) = energy_and_max_speed(&mut sim);
     eprintln!("  [taylor-green] {cells} × {cells}");
-    let wall = run_to_end(&mut sim, scene.step_count())?;
-    let (e1, u1) = ek(&mut sim);
-    let t = sim.clock().time;
-    let re = 1.0 * 1.0 / (scene.viscosity / scene.rho0);
-    let decay = (-8.0 * std::f64::consts::PI.powi(2) * t / re).exp();
+    let every = ((0.02 / dt).round() as u64).max(1);
+    let at_one = (1.0 / dt - 1e-9).ceil() as u64;
+    let (mut samples, mut at1, mut wall) = (vec![(0.0, u0)], (e0, u0, 0.0), 0.0);
+    let mut done = 0;
+    while done < scene.step_count() {
+        let next = (done + every).min(scene.step_count());
+        let next = if done < at_one && next > at_one {
+            at_one
+        } else {
+            next
+        };
+        wall += run_to_end(&mut sim, next - done)?;
+        done = next;
+        let (e, u) = energy_and_max_speed(&mut sim);
+        let t = sim.clock().time;
+        if done == at_one {
+            at1 = (e, u, t);
+        }
+        if done % every == 0 || done == scene.step_count() {
+            samples.push((t, u));
+        }
+    }
+    // max |u| ∝ exp(−2νk²t), k = 2π/L: 8π²/Re for U = 1 m/s, L = 1 m.
+    let k = 2.0 * std::f64::consts::PI / scene.tank.length;
+    let rate_exact = 2.0 * (scene.viscosity / scene.rho0) * k * k;
+    let decay = (-rate_exact * at1.2).exp();
+    let rate = -log_slope(&samples);
     Ok(AnalyticResult {
         case: "Taylor–Green",
         cells,
         wall,
-        error: (u1 / u0 - decay).abs() / decay,
-        other: (e1 / e0 - decay * decay).abs() / (decay * decay),
+        error: (at1.1 / u0 - decay).abs() / decay,
+        other: (at1.0 / e0 - decay * decay).abs() / (decay * decay),
+        decay_rate: Some((rate, (rate - rate_exact).abs() / rate_exact)),
     })
 }
 
@@ -107,5 +161,6 @@ pub fn poiseuille(root: &Path, cells: u32) -> Result<AnalyticResult, String> {
         wall,
         error: (num / den).sqrt(),
         other: umax / (f * d * d / (8.0 * nu)),
+        decay_rate: None,
     })
 }

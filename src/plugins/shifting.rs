@@ -1,0 +1,64 @@
+//! Particle regularisation: the geometric free-surface detection and the δ+-SPH shift, once per
+//! step at the end of the `Neighbours` set (after the rebuild, the periodic images and Δt), so
+//! they see the gathered state with valid neighbour lists and every stage sees the shifted one.
+//! Both are registered for every scene and skipped by their run conditions when off.
+
+use bevy_ecs::prelude::*;
+use std::marker::PhantomData;
+
+use crate::ecs::plan::RunWhen;
+use crate::ecs::resources::{RegularisationChoice, SimParams};
+use crate::ecs::sets::StepSystems;
+use crate::numerics::kernels::Kernel;
+use crate::numerics::shifting::ShiftLaw;
+use crate::numerics::solver_arrays::SolverArrays;
+use crate::plugins::api::{SphPlugin, add_system};
+use crate::scene::{Shifting, SurfaceDetection};
+use crate::systems::shifting::shift_particles;
+use crate::systems::surface_geometry::{SurfaceGeometry, detect_surface_geometry};
+
+/// Surface detection and particle shifting with kernel `K`, as the scene chose.
+pub struct ShiftingPlugin<K: Kernel>(PhantomData<K>);
+
+impl<K: Kernel> Default for ShiftingPlugin<K> {
+    fn default() -> Self {
+        ShiftingPlugin(PhantomData)
+    }
+}
+
+impl<K: Kernel> SphPlugin for ShiftingPlugin<K> {
+    fn name(&self) -> &'static str {
+        "shifting"
+    }
+    fn build(&self, world: &mut World) {
+        let choice = world
+            .get_resource::<RegularisationChoice>()
+            .copied()
+            .unwrap_or_default();
+        let params = world.resource::<SimParams>().clone();
+        if choice.surface == SurfaceDetection::Geometric {
+            world.insert_resource(SurfaceGeometry::default());
+        }
+        let set = StepSystems::Neighbours;
+        let note = "Marrone et al. 2010: λ of the renormalisation matrix, normals; p untouched";
+        let detect = detect_surface_geometry::<K>;
+        add_system(world, set, detect, RunWhen::SurfaceGeometry, note);
+        let mut note = String::from("δ+-SPH (Sun et al. 2017)");
+        if let Shifting::DeltaPlus(o) = choice.shifting {
+            let law = ShiftLaw::new(&o, params.h, K::new(params.h).w(params.spacing));
+            // The shift moves particles after the lists were checked: keep room for it (twice,
+            // with the velocity correction, for the predictor's drift at the corrected speed).
+            let room = if o.velocity_correction { 2.0 } else { 1.0 };
+            world.resource_mut::<SolverArrays>().move_allowance = room * law.max_shift;
+            note = match o.coefficient {
+                Some(c) => format!("{note}, C = {c}"),
+                None => format!("{note}, C = 4 u_max Δt / h"),
+            };
+            if choice.surface == SurfaceDetection::Geometric {
+                note += ", tangential near the surface";
+            }
+            world.insert_resource(law);
+        }
+        add_system(world, set, shift_particles::<K>, RunWhen::Shifting, note);
+    }
+}
