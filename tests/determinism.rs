@@ -45,3 +45,38 @@ fn one_two_and_three_threads_give_bit_identical_states() {
     // The state does change, so equal hashes are not vacuous.
     assert_ne!(one[0], one[2]);
 }
+
+/// The state hash after `steps` steps of a 64 × 64 Taylor–Green box with shifting (and the
+/// geometric detection, which finds no surface) on `threads` threads.
+fn shifted_hash_on(threads: usize, steps: u64) -> (usize, u64) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/taylor_green.ron");
+    let sets = [
+        "spacing=0.015625",
+        "time_step=4e-4",
+        "snapshots=[]",
+        "surface_detection=Geometric",
+        "shifting=DeltaPlus((velocity_correction: true))",
+    ]
+    .map(String::from);
+    let scene = load(&path, &sets).unwrap().scene;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut sim = Simulation::new(&scene);
+        let n = sim.info().total();
+        for _ in 0..steps {
+            sim.step().expect("healthy step");
+        }
+        (n, state_hash(&mut sim.world))
+    })
+}
+
+#[test]
+fn shifting_is_bit_identical_across_thread_counts() {
+    let (n, one) = shifted_hash_on(1, 20);
+    assert!(n >= 2 * PAR_MIN_LEN, "{n} particles do not exercise rayon");
+    assert_eq!(one, shifted_hash_on(2, 20).1, "1 vs 2 threads");
+    assert_eq!(one, shifted_hash_on(3, 20).1, "1 vs 3 threads");
+}

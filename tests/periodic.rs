@@ -79,9 +79,8 @@ fn poiseuille_flow_reaches_the_parabola() {
 
 #[test]
 fn taylor_green_runs_periodically_and_loses_energy() {
-    // Accuracy is poor without particle shifting (docs/VALIDATION.md): the kinetic energy falls
-    // much faster than exp(−16π²t/Re) and, being weakly compressible, even rises by a few percent
-    // while it rings. What must hold: finite, inside the box, no particle lost, energy lost.
+    // What must hold whatever the accuracy: finite, inside the box, no particle lost, energy
+    // lost (being weakly compressible, it may rise by a few percent while it rings).
     let scene = load("taylor_green.ron", &["end=Seconds(0.2)", "snapshots=[]"]);
     let mut sim = Simulation::new(&scene);
     let ek = |sim: &mut Simulation| -> f64 {
@@ -108,6 +107,21 @@ fn taylor_green_runs_periodically_and_loses_energy() {
         plan.contains("runs     add_periodic_images") && plan.contains("runs     wrap_positions"),
         "{plan}"
     );
+}
+
+#[test]
+fn taylor_green_with_shifting_decays_at_the_exact_rate() {
+    // The scene's shifting at 25²: measured KE error 0.094 at t = 1 s and decay-rate error 0.073
+    // (without shifting 0.98 and 2.1: the lattice disorders and the vortex collapses).
+    let r = sph_ecs::validate::analytic::taylor_green(Path::new(env!("CARGO_MANIFEST_DIR")), 25)
+        .unwrap();
+    let (rate, rate_error) = r.decay_rate.unwrap();
+    eprintln!(
+        "Taylor–Green 25²: KE error {:.4}, rate {rate:.4} 1/s (error {rate_error:.4}), max-speed error {:.4}",
+        r.other, r.error
+    );
+    assert!(rate_error < 0.1, "decay rate {rate} 1/s");
+    assert!(r.other < 0.15, "kinetic-energy error {}", r.other);
 }
 
 #[test]
