@@ -233,6 +233,7 @@ fn disabling_any_builtin_plugin_does_not_panic() {
         "periodic",
         "obstacles",
         "gauges",
+        "shifting",
     ];
     let s =
         TinyWorld::scene(&["obstacles=[Rectangle(x: 0.06, y: 0.0, width: 0.02, height: 0.03)]"]);
