@@ -105,6 +105,8 @@ fn plan_says_why_systems_are_skipped() {
             no_slip: false,
             free_surface: false,
             kernel_correction: false,
+            shifting: false,
+            surface_geometry: false,
         }
     );
     let text = dry.into_simulation().plan();

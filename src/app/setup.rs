@@ -127,6 +127,8 @@ pub fn scene_features(s: &Scene, has_ghosts: bool) -> Features {
         adaptive_dt: matches!(s.time_stepping, crate::scene::TimeStepping::Adaptive(_)),
         no_slip: s.no_slip && s.boundary != Boundary::NoWalls,
         kernel_correction: s.kernel_gradient == KernelGradient::Renormalised,
+        shifting: s.shifting != crate::scene::Shifting::Off,
+        surface_geometry: s.surface_detection != crate::scene::SurfaceDetection::Off,
     }
 }
 
@@ -177,6 +179,10 @@ pub fn insert_resources(
         gradient: s.kernel_gradient,
     });
     world.insert_resource(SceneFeatures(s.features.iter().cloned().collect()));
+    world.insert_resource(crate::ecs::resources::RegularisationChoice {
+        shifting: s.shifting,
+        surface: s.surface_detection,
+    });
 }
 
 /// The particle mass of eq. (17) for a scene's kernel and spacing.

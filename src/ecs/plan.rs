@@ -32,6 +32,10 @@ pub enum RunWhen {
     NoSlip,
     /// The kernel gradient is renormalised.
     KernelCorrection,
+    /// Particle shifting is on.
+    Shifting,
+    /// The geometric free-surface detection is on.
+    SurfaceGeometry,
     /// The scene names this optional feature in its `features` list.
     Feature(&'static str),
 }
@@ -50,6 +54,8 @@ impl RunWhen {
             RunWhen::AdaptiveDt => f.adaptive_dt,
             RunWhen::NoSlip => f.no_slip,
             RunWhen::KernelCorrection => f.kernel_correction,
+            RunWhen::Shifting => f.shifting,
+            RunWhen::SurfaceGeometry => f.surface_geometry,
             RunWhen::Feature(name) => named.has(name),
         }
     }
@@ -69,6 +75,8 @@ impl RunWhen {
             RunWhen::AdaptiveDt => "time_stepping: Fixed",
             RunWhen::NoSlip => "slip walls (no_slip: false)",
             RunWhen::KernelCorrection => "kernel_gradient is not Renormalised",
+            RunWhen::Shifting => "shifting: Off",
+            RunWhen::SurfaceGeometry => "surface_detection: Off",
             RunWhen::Feature(_) => "the feature is not in the scene's `features` list",
         }
     }

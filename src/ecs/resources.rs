@@ -4,7 +4,9 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use std::collections::BTreeSet;
 
-use crate::scene::{Diffusion, KernelGradient, PressureTerm, ViscousModel};
+use crate::scene::{
+    Diffusion, KernelGradient, PressureTerm, Shifting, SurfaceDetection, ViscousModel,
+};
 
 /// Physical and numerical parameters, SI units, fixed for a run.
 #[derive(Resource, Clone, Debug)]
@@ -149,6 +151,10 @@ pub struct Features {
     pub no_slip: bool,
     /// The pair pass uses the renormalised kernel gradient.
     pub kernel_correction: bool,
+    /// Particle shifting is on.
+    pub shifting: bool,
+    /// The geometric free-surface detection is on.
+    pub surface_geometry: bool,
 }
 
 /// The integrator stage being evaluated (a symplectic step evaluates forces twice).
@@ -214,6 +220,15 @@ pub struct PhysicsChoice {
     pub pressure: PressureTerm,
     /// ∇W of the continuity and pressure terms.
     pub gradient: KernelGradient,
+}
+
+/// The scene's particle regularisation: the shifting and the surface detection it needs.
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Default)]
+pub struct RegularisationChoice {
+    /// Particle shifting.
+    pub shifting: Shifting,
+    /// Geometric free-surface detection.
+    pub surface: SurfaceDetection,
 }
 
 /// The optional feature names a scene lists in `features`; run conditions test them.

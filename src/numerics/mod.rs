@@ -11,6 +11,8 @@ pub mod lattice_gradient;
 pub mod moments;
 pub mod pair_term;
 pub mod riemann;
+pub mod shifting;
 pub mod solver_arrays;
+pub mod surface_geometry;
 pub mod viscosity;
 pub mod wall_viscosity;

@@ -8,7 +8,7 @@ use crate::plugins::{
     ghosts::GhostsPlugin, health::HealthPlugin, integrator::IntegratorPlugin,
     kernel_correction::KernelCorrectionPlugin, momentum::MomentumPlugin,
     neighbours::NeighboursPlugin, obstacles::ObstaclesPlugin, periodic::PeriodicPlugin,
-    writeback::WritebackPlugin,
+    shifting::ShiftingPlugin, writeback::WritebackPlugin,
 };
 
 /// An ordered list of plugins; systems of one set run in the order their plugins add them.
@@ -55,7 +55,8 @@ impl PluginGroup {
 
 /// The built-in physics for kernel `K`, with `extra` pair terms in the interaction loop:
 /// neighbours, density, ghosts, free surface, momentum, kernel correction, integrator, health,
-/// writeback, periodic, obstacles, gauges (the last three build nothing for a scene without them).
+/// writeback, periodic, obstacles, gauges (these three build nothing for a scene without them),
+/// shifting (registered always, skipped unless the scene asks for it).
 pub fn builtin_plugins<K: Kernel, X: PairTerm>(extra: X) -> PluginGroup {
     PluginGroup::default()
         .with(NeighboursPlugin)
@@ -70,4 +71,5 @@ pub fn builtin_plugins<K: Kernel, X: PairTerm>(extra: X) -> PluginGroup {
         .with(PeriodicPlugin)
         .with(ObstaclesPlugin)
         .with(GaugesPlugin)
+        .with(ShiftingPlugin::<K>::default())
 }

@@ -32,6 +32,7 @@ pub fn poiseuille(root: &Path, cells: u32) -> Result<AnalyticResult, String> {
         wall,
         error,
         other: umax / (f * d * d / (8.0 * nu)),
+        decay_rate: None,
     })
 }
 
