@@ -166,16 +166,16 @@ fn riemann_star_state_is_symmetric_and_dissipates_only_when_approaching() {
     let r = Riemann::<Plain>::new::<CubicSpline>(&p);
     let e = DVec2::X;
     let (ua, ub) = (DVec2::new(0.3, 0.1), DVec2::new(-0.2, 0.4));
-    let (ps, us) = r.star_state(100.0, 40.0, ua, ub, e);
+    let (ps, us) = r.star_state((100.0, 40.0, 60.0), ua, ub, e);
     // Swapping a and b (and so e) gives the same interface state.
-    let (ps2, us2) = r.star_state(40.0, 100.0, ub, ua, -e);
+    let (ps2, us2) = r.star_state((40.0, 100.0, -60.0), ub, ua, -e);
     assert!((ps - ps2).abs() < 1e-12 && (us - us2).length() < 1e-12);
     // Approaching: P* above the mean; receding: exactly the mean.
     assert!(ps > 70.0);
-    let (pr, _) = r.star_state(100.0, 40.0, ub, ua, e);
+    let (pr, _) = r.star_state((100.0, 40.0, 60.0), ub, ua, e);
     assert_eq!(pr, 70.0);
     // Higher pressure on a's side pushes the interface towards b.
-    let (_, u0) = r.star_state(100.0, 40.0, DVec2::ZERO, DVec2::ZERO, e);
+    let (_, u0) = r.star_state((100.0, 40.0, 60.0), DVec2::ZERO, DVec2::ZERO, e);
     assert!(u0.x > 0.0 && u0.y == 0.0);
 }
 

@@ -2,7 +2,7 @@
 //! pair the linearised (acoustic) Riemann problem between a and b gives an interface pressure
 //! P* and velocity u*, used in place of the pressure average and of u_b:
 //! dρ_a/dt = 2 ρ_a Σ V_b (u_a − u*)·∇W, du_a/dt = −2 Σ m_b P*/(ρ_a ρ_b) ∇W. The pressure jump
-//! in u* diffuses density (in place of δ-SPH); the velocity jump in P* is limited to
+//! in u* diffuses density (in place of δ-SPH; its hydrostatic part left out); the velocity jump in P* is limited to
 //! compressing pairs, ∝ (ΔU)² while small (the low-dissipation limiter), so it damps shocks
 //! without the shear dissipation of artificial viscosity.
 
@@ -23,6 +23,8 @@ pub struct Riemann<G: GradientCorrection> {
     impedance: f64,
     /// 1/c0, s/m.
     inv_c: f64,
+    /// ρ0 g, Pa/m: the hydrostatic part of a pressure jump, which must not diffuse.
+    rho0_g: DVec2,
     grad: G,
 }
 
@@ -32,18 +34,26 @@ impl<G: GradientCorrection> Riemann<G> {
         Riemann {
             impedance: params.rho0 * params.sound_speed,
             inv_c: 1.0 / params.sound_speed,
+            rho0_g: params.gravity * params.rho0,
             grad: G::new::<K>(params),
         }
     }
 
-    /// (P*, u*) of the pair: left state a, right state b, along e from a to b.
+    /// (P*, u*) of the pair: left state a, right state b, along e from a to b; `jump` is the
+    /// part of p_a − p_b that drives u* (the non-hydrostatic part).
     #[inline(always)]
-    pub fn star_state(&self, pa: f64, pb: f64, ua: DVec2, ub: DVec2, e: DVec2) -> (f64, DVec2) {
+    pub fn star_state(
+        &self,
+        (pa, pb, jump): (f64, f64, f64),
+        ua: DVec2,
+        ub: DVec2,
+        e: DVec2,
+    ) -> (f64, DVec2) {
         // Positive when a and b approach each other.
         let du = (ua - ub).dot(e);
         let limiter = (LIMITER_SLOPE * (du * self.inv_c).max(0.0)).min(1.0);
         let p_star = 0.5 * (pa + pb) + 0.5 * self.impedance * du * limiter;
-        let u_star = 0.5 * (ua + ub) + e * ((pa - pb) / (2.0 * self.impedance));
+        let u_star = 0.5 * (ua + ub) + e * (jump / (2.0 * self.impedance));
         (p_star, u_star)
     }
 }
@@ -57,11 +67,13 @@ impl<G: GradientCorrection> PairTerm for Riemann<G> {
         // r_ab = r_a − r_b, so the direction from a to b is −r_ab/r; the loop visits a itself
         // (r = 0, ∇W = 0), where the guard keeps e finite.
         let e = -p.rab / p.r.max(f64::MIN_POSITIVE);
-        let (p_star, mut u_star) = self.star_state(arr.p[p.a], arr.p[p.b], ua, ub, e);
-        // The pressure jump diffuses density; between fluid and a wall particle, whose density
-        // holds the fluid off the wall, it would pull the fluid's density up to the wall's
-        // (as δ-SPH would, which is why that too acts between fluid particles only).
-        u_star -= e * ((1.0 - p.fluid_b) * (arr.p[p.a] - arr.p[p.b]) / (2.0 * self.impedance));
+        let (pa, pb) = (arr.p[p.a], arr.p[p.b]);
+        // The pressure jump diffuses density. Its hydrostatic part ρ0 g·r_ab is left out (as
+        // Fourtakas et al. do for δ-SPH), else a still tank's density gradient diffuses away
+        // and the water sinks; and it acts between fluid particles only, since a wall
+        // particle's density holds the fluid off the wall and would pull the fluid's up.
+        let jump = p.fluid_b * (pa - pb - self.rho0_g.dot(p.rab));
+        let (p_star, u_star) = self.star_state((pa, pb, jump), ua, ub, e);
         let g = self.grad.grad(p);
         *drho += 2.0 * p.rho_a * p.vol_b * (ua - u_star).dot(g);
         *acc -= g * (2.0 * p.m_b * p_star / (p.rho_a * p.rho_b));

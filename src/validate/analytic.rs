@@ -86,15 +86,19 @@ pub fn taylor_green_with(
     edits: &[String],
 ) -> Result<AnalyticResult, String> {
     let l0 = 1.0 / cells as f64;
-    let dt = 6e-4 * l0 / 0.02;
-    // Δt scales with l0 from the scene's 6e-4 s at l0 = 0.02 m.
     let mut sets = vec![
         format!("spacing={l0:e}"),
-        format!("time_step={dt:e}"),
         "end=Seconds(2.0)".into(),
         "snapshots=[]".into(),
     ];
     sets.extend_from_slice(edits);
+    // Δt keeps the scene's ratio 6e-4 s / 6.5e-4 s = 12/13 to the acoustic bound cfl·h/C, so an edit
+    // of h (the paper's h = 0.8 l0) stays stable.
+    let mut probe = sets.clone();
+    probe.push("time_step=1e-8".into());
+    let bound = load(root, "taylor_green.ron", &probe)?.max_time_step();
+    let dt = bound * 12.0 / 13.0;
+    sets.push(format!("time_step={dt:e}"));
     let scene = load(root, "taylor_green.ron", &sets)?;
     let mut sim = Simulation::new(&scene);
     let (e0, u0) = energy_and_max_speed(&mut sim);

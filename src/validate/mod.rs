@@ -5,6 +5,7 @@
 //! [`Simulation`]), so what is validated is exactly what the command line runs.
 
 pub mod analytic;
+pub mod analytic_report;
 pub mod dambreak;
 pub mod far_wall;
 pub mod metrics;

@@ -10,16 +10,25 @@ use crate::ecs::components::{Kind, Position, Velocity};
 /// Poiseuille at `cells` particles across the channel, to its steady state: relative L2 error
 /// of u(y) against F y (d − y) / (2ν), and the fastest particle over the exact centre speed.
 pub fn poiseuille(root: &Path, cells: u32) -> Result<AnalyticResult, String> {
+    poiseuille_with(root, cells, &[])
+}
+
+/// [`poiseuille`] with further `--set` edits of the scene (another preset's physics).
+pub fn poiseuille_with(root: &Path, cells: u32, edits: &[String]) -> Result<AnalyticResult, String> {
     let d = 1e-3;
     let l0 = d / cells as f64;
-    let sets = [
+    let mut sets = vec![
         format!("spacing={l0:e}"),
         format!("tank.length={:e}", 10.0 * l0),
         format!("column.width={:e}", 10.0 * l0),
-        // The viscous limit h²/(8ν) falls with l0²; keep 0.75 of it.
-        format!("time_step={:e}", 0.75 * (1.3 * l0).powi(2) / (8.0 * 1e-6)),
         "snapshots=[]".into(),
     ];
+    sets.extend_from_slice(edits);
+    let mut probe = sets.clone();
+    probe.push("time_step=1e-8".into());
+    let h = load(root, "poiseuille.ron", &probe)?.h();
+    // The viscous limit h²/(8ν) falls with l0²; keep 0.75 of it.
+    sets.push(format!("time_step={:e}", 0.75 * h * h / (8.0 * 1e-6)));
     let scene = load(root, "poiseuille.ron", &sets)?;
     let mut sim = Simulation::new(&scene);
     eprintln!("  [poiseuille] {cells} across");

@@ -14,7 +14,10 @@ struct Plan {
     square: Vec<u32>,
     two_to_one: Vec<u32>,
     tank: Vec<u32>,
-    tank_times: Vec<f64>,
+    /// Presets whose still tanks run to 10 s (the others stop at 2 s).
+    long_tanks: Vec<&'static str>,
+    /// Whether the integrator × diffusion matrix runs.
+    matrix: bool,
 }
 
 impl Plan {
@@ -30,32 +33,33 @@ impl Plan {
             } else {
                 vec![20, 40, 80]
             },
-            tank: if o.quick {
-                vec![10, 20]
+            tank: vec![10, 20, 40],
+            long_tanks: if o.quick {
+                vec!["accurate"]
             } else {
-                vec![10, 20, 40]
+                vec!["paper", "modern", "accurate"]
             },
-            tank_times: if o.quick { vec![2.0] } else { vec![2.0, 10.0] },
+            matrix: !o.quick,
         }
     }
 }
 
 /// An owned plot series.
-struct Curve {
+pub(super) struct Curve {
     label: String,
     points: Vec<(f64, f64)>,
     style: SeriesStyle,
 }
 
 impl Curve {
-    fn line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+    pub(super) fn line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
         Curve {
             label: label.into(),
             points,
             style: SeriesStyle::Line,
         }
     }
-    fn markers(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+    pub(super) fn markers(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
         Curve {
             label: label.into(),
             points,
@@ -65,7 +69,7 @@ impl Curve {
 }
 
 /// Draws `curves` into `dir/name`; returns the Markdown image line.
-fn figure(
+pub(super) fn figure(
     dir: &Path,
     name: &str,
     title: &str,
@@ -252,12 +256,14 @@ pub fn build(o: &Options) -> Result<PathBuf, String> {
     md += &tall_section(o, &plan, &presets, &ref2)?;
     let (text, tanks) = still_tank_section(o, &plan, &presets)?;
     md += &text;
-    md += &matrix_section(o, &presets, &ref1)?;
+    if plan.matrix {
+        md += &matrix_section(o, &presets, &ref1)?;
+    }
     md += &convergence_section(dir, &presets, &square, &ref1)?;
     md += &far_wall_section(dir, &presets, &square)?;
     md += &energy_section(dir, &square)?;
     md += &bench_section(dir, &square, finest.as_ref(), &tanks)?;
-    md += &analytic_section(o, dir)?;
+    md += &super::analytic_report::section(o, dir)?;
     write_report(dir.join("report.md"), &md)
 }
 
@@ -383,22 +389,20 @@ fn still_tank_section(
     eprintln!("still tank");
     let mut tanks = Vec::new();
     for p in presets {
+        let long = plan.long_tanks.contains(&p.name.as_str());
+        let times: &[f64] = if long { &[2.0, 10.0] } else { &[2.0] };
         for &c in &plan.tank {
-            // The long run only at the middle resolution: it is the expensive one.
-            let times: Vec<f64> = if c == 20 {
-                plan.tank_times.clone()
-            } else {
-                vec![plan.tank_times[0]]
-            };
-            tanks.push(still_tank::run(&o.root, p, c, &times)?);
+            tanks.push(still_tank::run(&o.root, p, c, times)?);
         }
     }
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "\n## 3. Still tank\n\nWater H = 0.1 m deep filling a 0.1 m tank, started hydrostatic, gravity on from t = 0. p L2 error = √(Σ(p − ρ0g(H−y))²/Σ(ρ0g(H−y))²) over fluid particles with y < H − 2h; bottom p / ρ0gH is the mean of p / ρ0g(H − y) over the bottom row (1 is exact); the surface is the median over particle columns of the top particle's upper edge.\n"
+        "\n## 3. Still tank\n\nWater H = 0.1 m deep filling a 0.1 m tank, started hydrostatic, gravity on from t = 0. p L2 error = √(Σ(p − ρ0g(H−y))²/Σ(ρ0g(H−y))²) over fluid particles with y < H − 2h; bottom p / ρ0gH is the mean of p / ρ0g(H − y) over the bottom row (1 is exact); the surface is the median over particle columns of the top particle's upper edge. Runs to 10 s: {}; the others stop at 2 s.\n",
+        plan.long_tanks.join(", ")
     );
     md += &tank_table(&tanks);
+    md += &tank_orders(&tanks);
     let speed: Vec<Curve> = tanks
         .iter()
         .filter(|t| t.cells == 20)
@@ -424,6 +428,40 @@ fn still_tank_section(
         (false, true),
     )?;
     Ok((md, tanks))
+}
+
+/// Observed orders of the still tank's p L2 error at each measuring time, per preset, and the
+/// largest speed after settling (t ≥ 5 s) of the runs that reach 10 s.
+fn tank_orders(tanks: &[TankResult]) -> String {
+    let mut s = String::from(
+        "\n| preset | t s | p L2 at H/l0 = 10, 20, 40 | observed orders | max abs(u)/√(gH) over t ≥ 5 s at H/l0 = 10, 20, 40 |\n|---|---|---|---|---|\n",
+    );
+    let mut names: Vec<&str> = tanks.iter().map(|t| t.preset.as_str()).collect();
+    names.dedup();
+    for name in names {
+        let runs: Vec<&TankResult> = tanks.iter().filter(|t| t.preset == name).collect();
+        let n_times = runs.iter().map(|r| r.at.len()).min().unwrap_or(0);
+        for k in 0..n_times {
+            let pts: Vec<(u32, f64)> = runs.iter().map(|r| (r.cells, r.at[k].p_l2)).collect();
+            let orders = still_tank::observed_orders(&pts);
+            let speeds = if runs[0].at[k].t >= 10.0 - 1e-9 {
+                let v: Vec<String> = runs.iter().map(|r| e(Some(r.max_speed_after(5.0)))).collect();
+                v.join(", ")
+            } else {
+                "–".into()
+            };
+            let errs: Vec<String> = pts.iter().map(|p| e(Some(p.1))).collect();
+            let ords: Vec<String> = orders.iter().map(|o| f(Some(*o), 2)).collect();
+            let _ = writeln!(
+                s,
+                "| {name} | {:.0} | {} | {} | {speeds} |",
+                runs[0].at[k].t,
+                errs.join(", "),
+                ords.join(", ")
+            );
+        }
+    }
+    s
 }
 
 /// Each integrator with each density-diffusion option, on the modern preset otherwise: a
@@ -642,13 +680,17 @@ fn bench_tank_rows(md: &mut String, name: &str, tanks: &[TankResult]) -> Curve {
     let mut tp = Vec::new();
     for t in tanks.iter().filter(|t| t.preset == name) {
         if let Some(a) = t.at.first() {
-            tp.push((t.record.wall, a.p_l2));
+            // The wall time to the first measuring time (2 s), as a share of the whole run's,
+            // so a run that goes on to 10 s is compared at the same simulated time.
+            let t_end = t.at.last().map_or(a.t, |x| x.t);
+            let wall = t.record.wall * a.t / t_end;
+            tp.push((wall, a.p_l2));
             let _ = writeln!(
                 md,
                 "| still tank p L2 at {:.0} s | {name} | H/l0={} | {:.1} | {} |",
                 a.t,
                 t.cells,
-                t.record.wall,
+                wall,
                 e(Some(a.p_l2))
             );
         }
@@ -769,53 +811,5 @@ fn sweep_section(o: &Options, ref1: &Reference) -> Result<String, String> {
         // Print each row as it is measured: the sweep is long.
         eprint!("{}", &md[row_start..]);
     }
-    Ok(md)
-}
-
-/// Taylor–Green and Poiseuille at two or three resolutions: error against the exact solution
-/// and wall time, with a run-time-against-error figure.
-fn analytic_section(o: &Options, dir: &Path) -> Result<String, String> {
-    use super::analytic::{poiseuille, taylor_green};
-    eprintln!("analytic flows");
-    let tg_cells: &[u32] = if o.quick { &[25, 50] } else { &[25, 50, 100] };
-    let po_cells: &[u32] = if o.quick { &[10, 20] } else { &[10, 20, 40] };
-    let mut runs = Vec::new();
-    for &c in tg_cells {
-        runs.push(taylor_green(&o.root, c)?);
-    }
-    for &c in po_cells {
-        runs.push(poiseuille(&o.root, c)?);
-    }
-    let mut md = String::from(
-        "\n## 7. Analytic flows (periodic boxes)\n\nTaylor–Green vortex, Re = 100 on the unit box (`scenes/taylor_green.ron`), to t = 1 s: error = |u_max(t)/u_max(0) − e^(−8π²t/Re)| relative to the exact factor; second figure: the same for the kinetic energy (exact factor squared). Poiseuille flow between plates d = 1 mm apart (`scenes/poiseuille.ron`, Morris et al. 1997), steady: error = relative L2 of u(y) against F y (d − y)/(2ν); second figure: centre speed over the exact one. Neither uses particle shifting, which Taylor–Green needs to keep its particles ordered.\n\n| case | cells | wall s | error | second figure |\n|---|---|---|---|---|\n",
-    );
-    for r in &runs {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {:.1} | {:.4} | {:.4} |",
-            r.case, r.cells, r.wall, r.error, r.other
-        );
-    }
-    let curves: Vec<Curve> = ["Taylor–Green", "Poiseuille"]
-        .iter()
-        .map(|case| {
-            Curve::line(
-                case.to_string(),
-                runs.iter()
-                    .filter(|r| r.case == *case)
-                    .map(|r| (r.wall.max(1e-3), r.error.max(1e-6)))
-                    .collect(),
-            )
-        })
-        .collect();
-    md += "\n";
-    md += &figure(
-        dir,
-        "analytic_time_error.png",
-        "run time against error, analytic flows",
-        ("wall time (s)", "relative error"),
-        &curves,
-        (true, true),
-    )?;
     Ok(md)
 }
