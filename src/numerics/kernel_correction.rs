@@ -8,6 +8,7 @@ use glam::{DMat2, DVec2};
 use crate::ecs::resources::SimParams;
 use crate::numerics::kernels::Kernel;
 use crate::numerics::moments::lattice_first_moment;
+pub use crate::numerics::moments::moment_term;
 use crate::numerics::pair_term::Pair;
 
 /// Below this fraction of the full lattice's det M the support is too truncated (a free surface
@@ -15,14 +16,6 @@ use crate::numerics::pair_term::Pair;
 const DET_TRUSTED: f64 = 0.5;
 /// At or below this fraction, L = I.
 const DET_DROPPED: f64 = 0.25;
-
-/// One neighbour's contribution V_b ∇_a W_ab ⊗ (r_b − r_a) to M_a (`rab` = r_a − r_b).
-#[inline(always)]
-pub fn moment_term(vol_b: f64, grad: DVec2, rab: DVec2) -> DMat2 {
-    // Column j of the outer product g ⊗ d is g d_j.
-    let d = -rab * vol_b;
-    DMat2::from_cols(grad * d.x, grad * d.y)
-}
 
 /// L = M⁻¹ where M is well conditioned, blending smoothly to the identity as det M falls from
 /// [`DET_TRUSTED`] to [`DET_DROPPED`] of the full lattice's `det_full` (see

@@ -31,15 +31,19 @@ pub fn lattice_first_moment<K: Kernel>(l0: f64, h: f64) -> DMat2 {
         let r = rb.length();
         if r > 0.0 && r < k.support() {
             // r_ab = r_a − r_b = −r_b with particle a at the origin.
-            m += outer(rb, k.grad(-rb, r)) * v;
+            m += moment_term(v, k.grad(-rb, r), -rb);
         }
     }
     m
 }
 
-/// The outer product a ⊗ b (column j is a·b_j).
-fn outer(a: DVec2, b: DVec2) -> DMat2 {
-    DMat2::from_cols(a * b.x, a * b.y)
+/// One neighbour's term V_b ∇_a W_ab ⊗ (r_b − r_a) of the first moment (`rab` = r_a − r_b);
+/// symmetric, since ∇W is parallel to r_ab.
+#[inline(always)]
+pub fn moment_term(vol_b: f64, grad: DVec2, rab: DVec2) -> DMat2 {
+    // Column j of the outer product g ⊗ d is g d_j.
+    let d = -rab * vol_b;
+    DMat2::from_cols(grad * d.x, grad * d.y)
 }
 
 /// The upward push per unit pressure, Σ_b V |∂_y W_ab| · l0 (dimensionless), that rows of

@@ -7,6 +7,8 @@
 
 use glam::{DMat2, DVec2};
 
+use crate::numerics::moments::moment_term;
+
 /// At or below this λ a particle is on the surface.
 pub const LAMBDA_SURFACE: f64 = 0.2;
 /// Above this λ a particle is interior; between the two the cone scan decides.
@@ -35,9 +37,8 @@ impl GeometrySums {
     /// Adds neighbour b: `rab` = x_a − x_b, `grad` = ∇_a W_ab, `vol` = V_b.
     #[inline(always)]
     pub fn add(&mut self, rab: DVec2, grad: DVec2, vol: f64) {
-        // −(x_b − x_a)⊗∇W = r_ab⊗∇W summed with the minus of B⁻¹: ∇W = r_ab W'/r with W' < 0,
-        // so each term is positive semi-definite. Column-major: columns r_ab ∇W_x, r_ab ∇W_y.
-        self.b_inv -= DMat2::from_cols(rab * (vol * grad.x), rab * (vol * grad.y));
+        // B⁻¹ is the first moment, positive semi-definite: ∇W = r_ab W'/r with W' < 0.
+        self.b_inv += moment_term(vol, grad, rab);
         self.grad_sum += grad * vol;
     }
 

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use super::Options;
 use super::analytic::{AnalyticResult, taylor_green_with};
+use super::metrics::error_ratio_at_equal_time;
 use super::poiseuille::poiseuille_with;
 use super::report::{Curve, figure};
 
@@ -13,7 +14,12 @@ use super::report::{Curve, figure};
 const TG_PRESETS: [(&str, &[&str]); 3] = [
     (
         "paper",
-        &["kernel=CubicSpline", "h_ratio=0.8", "viscous_model=Laminar", "shifting=Off"],
+        &[
+            "kernel=CubicSpline",
+            "h_ratio=0.8",
+            "viscous_model=Laminar",
+            "shifting=Off",
+        ],
     ),
     ("modern", &["shifting=Off"]),
     ("accurate", &[]),
@@ -23,7 +29,12 @@ const TG_PRESETS: [(&str, &[&str]); 3] = [
 const PO_PRESETS: [(&str, &[&str]); 3] = [
     (
         "paper",
-        &["kernel=CubicSpline", "h_ratio=0.8", "viscous_model=Laminar", "boundary=GhostRows(4)"],
+        &[
+            "kernel=CubicSpline",
+            "h_ratio=0.8",
+            "viscous_model=Laminar",
+            "boundary=GhostRows(4)",
+        ],
     ),
     ("modern", &["viscous_model=Morris"]),
     ("accurate", &[]),
@@ -77,7 +88,10 @@ pub fn section(o: &Options, dir: &Path) -> Result<String, String> {
     let rows = run_all(o, &mut md);
     md += "| preset | cells | wall s | decay-rate error | KE error, t = 1 s | max-speed error, t = 1 s |\n|---|---|---|---|---|---|\n";
     for r in rows.iter().filter(|r| r.run.case == "Taylor–Green") {
-        let rate = r.run.decay_rate.map_or("–".into(), |x| format!("{:.4}", x.1));
+        let rate = r
+            .run
+            .decay_rate
+            .map_or("–".into(), |x| format!("{:.4}", x.1));
         let _ = writeln!(
             md,
             "| {} | {} | {:.1} | {rate} | {:.4} | {:.4} |",
@@ -93,11 +107,61 @@ pub fn section(o: &Options, dir: &Path) -> Result<String, String> {
         );
     }
     md += "\n";
-    md += &case_figure(dir, &rows, "Taylor–Green", "bench_taylor_green.png", |r| {
-        r.decay_rate.map_or(r.other, |x| x.1.max(r.other))
+    md += &equal_time_rows(&rows, "Taylor–Green", tg_error);
+    md += &equal_time_rows(&rows, "Poiseuille", |r| r.error);
+    md += "\n";
+    md += &case_figure(
+        dir,
+        &rows,
+        "Taylor–Green",
+        "bench_taylor_green.png",
+        tg_error,
+    )?;
+    md += &case_figure(dir, &rows, "Poiseuille", "bench_poiseuille.png", |r| {
+        r.error
     })?;
-    md += &case_figure(dir, &rows, "Poiseuille", "bench_poiseuille.png", |r| r.error)?;
     Ok(md)
+}
+
+/// Taylor–Green's error for the run-time figure: the larger of the decay-rate and KE errors.
+fn tg_error(r: &AnalyticResult) -> f64 {
+    r.decay_rate.map_or(r.other, |x| x.1.max(r.other))
+}
+
+/// The (wall time, error) points of one preset on one case.
+fn points(
+    rows: &[Row],
+    case: &str,
+    preset: &str,
+    error: &impl Fn(&AnalyticResult) -> f64,
+) -> Vec<(f64, f64)> {
+    rows.iter()
+        .filter(|r| r.run.case == case && r.preset == preset)
+        .map(|r| (r.run.wall, error(&r.run)))
+        .collect()
+}
+
+/// How many times lower the accurate preset's error is than the modern preset's at the same
+/// wall time, at each accurate run (– where the modern runs do not span that wall time).
+fn equal_time_rows(rows: &[Row], case: &str, error: impl Fn(&AnalyticResult) -> f64) -> String {
+    let acc = points(rows, case, "accurate", &error);
+    let modern = points(rows, case, "modern", &error);
+    let ratios = error_ratio_at_equal_time(&acc, &modern);
+    let cells: Vec<String> = acc
+        .iter()
+        .zip(&ratios)
+        .map(|(p, r)| {
+            format!(
+                "{:.1} s: {}",
+                p.0,
+                r.map_or("–".into(), |x| format!("{x:.1}×"))
+            )
+        })
+        .collect();
+    format!(
+        "{case}: modern error over accurate error at the accurate runs' wall times: {}.\n\n",
+        cells.join(", ")
+    )
 }
 
 /// Wall time against error of one case, one line per preset.

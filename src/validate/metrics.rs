@@ -79,9 +79,41 @@ pub fn observed_order(e_coarse: f64, e_fine: f64) -> Option<f64> {
     (e_coarse > 0.0 && e_fine > 0.0).then(|| (e_coarse / e_fine).log2())
 }
 
+/// For each point (wall time, error) of `better`, the error of `other` at the same wall time
+/// (log-log interpolation between its points; `None` outside their range) over `better`'s:
+/// how many times lower the error is at equal cost.
+pub fn error_ratio_at_equal_time(better: &[(f64, f64)], other: &[(f64, f64)]) -> Vec<Option<f64>> {
+    let mut o: Vec<(f64, f64)> = other
+        .iter()
+        .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+        .map(|p| (p.0.ln(), p.1.ln()))
+        .collect();
+    o.sort_by(|a, b| a.0.total_cmp(&b.0));
+    better
+        .iter()
+        .map(|&(t, e)| {
+            let lt = t.ln();
+            let (lo, hi) = (o.first()?.0, o.last()?.0);
+            if !(lo..=hi).contains(&lt) || e <= 0.0 {
+                return None;
+            }
+            value_at(&o, lt).map(|le| le.exp() / e)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_error_ratio_at_equal_time_interpolates_in_log_log_and_refuses_to_extrapolate() {
+        // other: error 1e-1 at 1 s, 1e-3 at 100 s (slope −1 in log-log): 1e-2 at 10 s.
+        let other = [(1.0, 1e-1), (100.0, 1e-3)];
+        let r = error_ratio_at_equal_time(&[(10.0, 2.5e-3), (1000.0, 1e-4)], &other);
+        assert!((r[0].unwrap() - 4.0).abs() < 1e-9, "{r:?}");
+        assert_eq!(r[1], None);
+    }
 
     #[test]
     fn a_delayed_copy_is_found_by_the_shift() {

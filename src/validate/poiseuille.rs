@@ -14,7 +14,11 @@ pub fn poiseuille(root: &Path, cells: u32) -> Result<AnalyticResult, String> {
 }
 
 /// [`poiseuille`] with further `--set` edits of the scene (another preset's physics).
-pub fn poiseuille_with(root: &Path, cells: u32, edits: &[String]) -> Result<AnalyticResult, String> {
+pub fn poiseuille_with(
+    root: &Path,
+    cells: u32,
+    edits: &[String],
+) -> Result<AnalyticResult, String> {
     let d = 1e-3;
     let l0 = d / cells as f64;
     let mut sets = vec![

@@ -445,7 +445,10 @@ fn tank_orders(tanks: &[TankResult]) -> String {
             let pts: Vec<(u32, f64)> = runs.iter().map(|r| (r.cells, r.at[k].p_l2)).collect();
             let orders = still_tank::observed_orders(&pts);
             let speeds = if runs[0].at[k].t >= 10.0 - 1e-9 {
-                let v: Vec<String> = runs.iter().map(|r| e(Some(r.max_speed_after(5.0)))).collect();
+                let v: Vec<String> = runs
+                    .iter()
+                    .map(|r| e(Some(r.max_speed_after(5.0))))
+                    .collect();
                 v.join(", ")
             } else {
                 "–".into()
@@ -671,8 +674,39 @@ fn bench_section(
         exp_curves.push(shifted);
     }
     md += "\n";
+    md += &tank_equal_time(&tank_curves);
     md += &bench_figures(dir, &tank_curves, &front_curves, &exp_curves)?;
     Ok(md)
+}
+
+/// How many times lower the accurate preset's still-tank error is than the modern preset's at
+/// the same wall time (log-log interpolation of the modern points).
+fn tank_equal_time(curves: &[Curve]) -> String {
+    let find = |n: &str| {
+        curves
+            .iter()
+            .find(|c| c.label == n)
+            .map(|c| c.points.clone())
+    };
+    let (Some(acc), Some(modern)) = (find("accurate"), find("modern")) else {
+        return String::new();
+    };
+    let ratios = super::metrics::error_ratio_at_equal_time(&acc, &modern);
+    let cells: Vec<String> = acc
+        .iter()
+        .zip(&ratios)
+        .map(|(p, r)| {
+            format!(
+                "{:.1} s: {}",
+                p.0,
+                r.map_or("–".into(), |x| format!("{x:.1}×"))
+            )
+        })
+        .collect();
+    format!(
+        "Still tank: modern p L2 over accurate p L2 at 2 s, at the accurate runs' wall times: {}.\n\n",
+        cells.join(", ")
+    )
 }
 
 /// The bench table's still-tank rows of one preset; returns its time-against-error curve.
