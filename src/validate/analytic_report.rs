@@ -6,9 +6,8 @@ use std::path::Path;
 
 use super::Options;
 use super::analytic::{AnalyticResult, taylor_green_with};
-use super::metrics::error_ratio_at_equal_time;
 use super::poiseuille::poiseuille_with;
-use super::report::{Curve, figure};
+use super::report::{Curve, equal_time_line, figure};
 
 /// The three presets' physics laid over the Taylor–Green scene (which is the accurate one).
 const TG_PRESETS: [(&str, &[&str]); 3] = [
@@ -146,21 +145,10 @@ fn points(
 fn equal_time_rows(rows: &[Row], case: &str, error: impl Fn(&AnalyticResult) -> f64) -> String {
     let acc = points(rows, case, "accurate", &error);
     let modern = points(rows, case, "modern", &error);
-    let ratios = error_ratio_at_equal_time(&acc, &modern);
-    let cells: Vec<String> = acc
-        .iter()
-        .zip(&ratios)
-        .map(|(p, r)| {
-            format!(
-                "{:.1} s: {}",
-                p.0,
-                r.map_or("–".into(), |x| format!("{x:.1}×"))
-            )
-        })
-        .collect();
-    format!(
-        "{case}: modern error over accurate error at the accurate runs' wall times: {}.\n\n",
-        cells.join(", ")
+    equal_time_line(
+        &format!("{case}: modern error over accurate error"),
+        &acc,
+        &modern,
     )
 }
 

@@ -691,7 +691,18 @@ fn tank_equal_time(curves: &[Curve]) -> String {
     let (Some(acc), Some(modern)) = (find("accurate"), find("modern")) else {
         return String::new();
     };
-    let ratios = super::metrics::error_ratio_at_equal_time(&acc, &modern);
+    equal_time_line(
+        "Still tank: modern p L2 over accurate p L2 at 2 s",
+        &acc,
+        &modern,
+    )
+}
+
+/// "`what` at the accurate runs' wall times: 1.2 s: 4.1×, …": how many times lower the accurate
+/// preset's error is than the modern preset's at each accurate run's wall time (– where the
+/// modern runs do not span it).
+pub(super) fn equal_time_line(what: &str, acc: &[(f64, f64)], modern: &[(f64, f64)]) -> String {
+    let ratios = super::metrics::error_ratio_at_equal_time(acc, modern);
     let cells: Vec<String> = acc
         .iter()
         .zip(&ratios)
@@ -704,7 +715,7 @@ fn tank_equal_time(curves: &[Curve]) -> String {
         })
         .collect();
     format!(
-        "Still tank: modern p L2 over accurate p L2 at 2 s, at the accurate runs' wall times: {}.\n\n",
+        "{what} at the accurate runs' wall times: {}.\n\n",
         cells.join(", ")
     )
 }
