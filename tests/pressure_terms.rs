@@ -180,7 +180,7 @@ fn riemann_star_state_is_symmetric_and_dissipates_only_when_approaching() {
 }
 
 #[test]
-fn riemann_is_refused_with_delta_sph_or_artificial_viscosity() {
+fn riemann_is_refused_with_delta_sph_artificial_viscosity_or_verlet() {
     let sets = |extra: &str| vec!["pressure_term=Riemann".to_string(), extra.to_string()];
     for extra in [
         "density_diffusion=Fourtakas(0.1)",

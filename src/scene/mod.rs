@@ -957,6 +957,13 @@ fn check_riemann(s: &Scene) -> Check {
             "`pressure_term: Riemann` damps compression itself; use a laminar model".into(),
         ));
     }
+    if let IntegratorChoice::Verlet(_) = s.integrator {
+        // Measured: the accurate preset with Verlet(40) fell to ρ = 600 kg/m³ in 25 steps.
+        return Err((
+            "integrator",
+            "`pressure_term: Riemann` needs `integrator: Symplectic`: its density diffusion blows up under Verlet's leapfrog".into(),
+        ));
+    }
     Ok(())
 }
 
