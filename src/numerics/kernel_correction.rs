@@ -13,9 +13,9 @@ use crate::numerics::pair_term::Pair;
 
 /// Below this fraction of the full lattice's det M the support is too truncated (a free surface
 /// halves both eigenvalues, a quarter of det M) to trust M⁻¹: L blends to I.
-const DET_TRUSTED: f64 = 0.5;
+pub const DET_TRUSTED: f64 = 0.5;
 /// At or below this fraction, L = I.
-const DET_DROPPED: f64 = 0.25;
+pub const DET_DROPPED: f64 = 0.25;
 
 /// L = M⁻¹ where M is well conditioned, blending smoothly to the identity as det M falls from
 /// [`DET_TRUSTED`] to [`DET_DROPPED`] of the full lattice's `det_full` (see

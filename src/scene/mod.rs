@@ -320,7 +320,7 @@ pub struct Scene {
     pub tank: Tank,
     /// The water column.
     pub column: Column,
-    /// ∇W of the continuity and pressure terms [Plain].
+    /// ∇W of the continuity and pressure terms (default `Plain`).
     #[serde(default)]
     pub kernel_gradient: KernelGradient,
     /// Wall treatment.
