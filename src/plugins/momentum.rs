@@ -36,46 +36,23 @@ impl<K: Kernel, X: PairTerm> MomentumPlugin<K, X> {
     }
 
     /// Registers the pass with the diffusion term `d` (or none) and the scene's viscous term
-    /// (none when μ = 0 or α = 0).
-    fn with_diffusion<D: PairTerm>(&self, world: &mut World, d: D, params: &SimParams) {
+    /// (none when μ = 0 or α = 0), then the continuity and pressure terms `P` chooses.
+    fn with_diffusion<D: PairTerm, P: PressureChoice>(&self, world: &mut World, d: D) {
         let choice = *world.resource::<PhysicsChoice>();
+        let params = world.resource::<SimParams>().clone();
+        let p = &params;
         match choice.viscous {
-            _ if !world.resource::<Features>().viscosity => self.register(world, (d, ())),
-            ViscousModel::Laminar => self.register(world, (d, PaperLaminar::new(params))),
-            ViscousModel::Morris => self.register(world, (d, Morris::new(params))),
-            ViscousModel::Artificial(_) => self.register(world, (d, Artificial::new(params))),
+            _ if !world.resource::<Features>().viscosity => P::register(self, world, (d, ())),
+            ViscousModel::Laminar => P::register(self, world, (d, PaperLaminar::new(p))),
+            ViscousModel::Morris => P::register(self, world, (d, Morris::new(p))),
+            ViscousModel::Artificial(_) => P::register(self, world, (d, Artificial::new(p))),
             ViscousModel::MorrisWalls(b) => {
-                self.register(world, (d, MorrisWalls::new::<K>(params, b)))
+                P::register(self, world, (d, MorrisWalls::new::<K>(p, b)))
             }
         }
     }
 
-    /// Puts the scene's continuity and pressure terms in front of `rest` (none for the loop's
-    /// own standard terms).
-    fn register<B: PairTerm>(&self, world: &mut World, rest: B) {
-        let choice = *world.resource::<PhysicsChoice>();
-        let p = world.resource::<SimParams>().clone();
-        use KernelGradient as G;
-        match (choice.pressure, choice.gradient) {
-            (PressureTerm::Standard, G::Plain) => self.register_terms(world, rest),
-            (PressureTerm::Standard, G::LatticeNormalised) => {
-                self.register_terms(world, (rest, LatticeGradient::new::<K>(&p)))
-            }
-            (PressureTerm::Standard, G::Renormalised) => {
-                self.register_terms(world, (CorrectedGradient, rest))
-            }
-            (PressureTerm::Riemann, G::Plain) => {
-                self.register_terms(world, (Riemann::<Plain>::new::<K>(&p), rest))
-            }
-            (PressureTerm::Riemann, G::LatticeNormalised) => {
-                self.register_terms(world, (Riemann::<Lattice>::new::<K>(&p), rest))
-            }
-            (PressureTerm::Riemann, G::Renormalised) => {
-                self.register_terms(world, (Riemann::<Renormalised>::new::<K>(&p), rest))
-            }
-        }
-    }
-
+    /// Inserts the terms and adds the pass to the Momentum set.
     fn register_terms<B: PairTerm>(&self, world: &mut World, builtin: B) {
         let mut extra = self.extra.clone();
         extra.init(world.resource::<SimParams>());
@@ -99,12 +76,75 @@ impl<K: Kernel, X: PairTerm> SphPlugin for MomentumPlugin<K, X> {
     fn build(&self, world: &mut World) {
         let params = world.resource::<SimParams>().clone();
         let p = &params;
-        match world.resource::<PhysicsChoice>().diffusion {
-            Diffusion::Off => self.with_diffusion(world, (), p),
+        let choice = *world.resource::<PhysicsChoice>();
+        if choice.pressure == PressureTerm::Riemann {
+            // The scene check refuses δ-SPH beside the Riemann terms: no diffusion variants for
+            // them, which keeps the loop's instantiations (and compile time) down.
+            return self.with_diffusion::<_, RiemannTerms>(world, ());
+        }
+        match choice.diffusion {
+            Diffusion::Off => self.with_diffusion::<_, StandardTerms>(world, ()),
             Diffusion::MolteniColagrossi(_) => {
-                self.with_diffusion(world, MolteniColagrossi::new(p), p)
+                self.with_diffusion::<_, StandardTerms>(world, MolteniColagrossi::new(p))
             }
-            Diffusion::Fourtakas(_) => self.with_diffusion(world, Fourtakas::new(p), p),
+            Diffusion::Fourtakas(_) => {
+                self.with_diffusion::<_, StandardTerms>(world, Fourtakas::new(p))
+            }
+        }
+    }
+}
+
+/// The continuity and pressure terms a scene's `pressure_term` chooses, put in front of the
+/// diffusion and viscous terms `rest`.
+trait PressureChoice {
+    /// Registers the pass for the scene's kernel-gradient choice.
+    fn register<K: Kernel, X: PairTerm, B: PairTerm>(
+        plugin: &MomentumPlugin<K, X>,
+        world: &mut World,
+        rest: B,
+    );
+}
+
+/// The loop's own continuity and pressure terms (eqs. 10, 11).
+struct StandardTerms;
+
+impl PressureChoice for StandardTerms {
+    fn register<K: Kernel, X: PairTerm, B: PairTerm>(
+        plugin: &MomentumPlugin<K, X>,
+        world: &mut World,
+        rest: B,
+    ) {
+        let p = world.resource::<SimParams>().clone();
+        match world.resource::<PhysicsChoice>().gradient {
+            KernelGradient::Plain => plugin.register_terms(world, rest),
+            KernelGradient::LatticeNormalised => {
+                plugin.register_terms(world, (rest, LatticeGradient::new::<K>(&p)))
+            }
+            KernelGradient::Renormalised => plugin.register_terms(world, (CorrectedGradient, rest)),
+        }
+    }
+}
+
+/// Zhang, Hu & Adams's Riemann terms in place of the loop's own.
+struct RiemannTerms;
+
+impl PressureChoice for RiemannTerms {
+    fn register<K: Kernel, X: PairTerm, B: PairTerm>(
+        plugin: &MomentumPlugin<K, X>,
+        world: &mut World,
+        rest: B,
+    ) {
+        let p = world.resource::<SimParams>().clone();
+        match world.resource::<PhysicsChoice>().gradient {
+            KernelGradient::Plain => {
+                plugin.register_terms(world, (Riemann::<Plain>::new::<K>(&p), rest))
+            }
+            KernelGradient::LatticeNormalised => {
+                plugin.register_terms(world, (Riemann::<Lattice>::new::<K>(&p), rest))
+            }
+            KernelGradient::Renormalised => {
+                plugin.register_terms(world, (Riemann::<Renormalised>::new::<K>(&p), rest))
+            }
         }
     }
 }
