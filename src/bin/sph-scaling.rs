@@ -15,7 +15,8 @@ use sph_ecs::app::simulation::Simulation;
 use sph_ecs::numerics::solver_arrays::{NeighbourMode, SolverArrays};
 use sph_ecs::output::plot::{Series, SeriesStyle, plot_xy};
 use sph_ecs::perf::{
-    cpu_seconds, dam_break_scene, paper_scene, peak_rss_bytes, per_side_for, stage_times,
+    cpu_seconds, dam_break_scene, modern_dam_break_scene, paper_scene, peak_rss_bytes,
+    per_side_for, stage_times, yardstick,
 };
 
 /// Command-line options of the scaling run.
@@ -53,6 +54,14 @@ struct Args {
     /// Repetitions of --stages.
     #[arg(long, default_value_t = 20)]
     reps: usize,
+    /// The yardstick binary (../shared/bench/wcsph_ref): run interleaved with each measurement at
+    /// the same size and thread count; the table gives sph-ecs's fluid-evaluation rate over its.
+    #[arg(long)]
+    baseline: Option<PathBuf>,
+    /// The physics measured: `bench` (cubic spline h = 1.4 l0, α = 0.02, Fourtakas δ = 0.1, ghost
+    /// rows) or `modern` (scenes/dambreak_modern.ron: Wendland C2, dynamic walls).
+    #[arg(long, default_value = "bench", value_parser = ["bench", "modern"])]
+    physics: String,
     /// Internal: run one measurement (fluid per side, threads) and print its CSV row.
     #[arg(long, num_args = 2, hide = true)]
     child: Option<Vec<usize>>,
@@ -66,6 +75,9 @@ struct Row {
     steps: usize,
     seconds: f64,
     peak_rss: u64,
+    /// The yardstick's fluid-evaluation rate and sph-ecs's over it (medians of the interleaved
+    /// pairs), with `--baseline`.
+    yardstick: Option<(f64, f64)>,
 }
 
 impl Row {
@@ -79,6 +91,9 @@ impl Row {
     /// from 36 % at 10k to 5 % at 1M, which raises the all-particle figure at large sizes.
     fn ns_per_fluid_eval(&self) -> f64 {
         self.ns_per_eval() * self.particles as f64 / self.fluid as f64
+    }
+    fn fluid_evals_per_s(&self) -> f64 {
+        2.0 * self.fluid as f64 * self.steps as f64 / self.seconds
     }
     fn bytes_per_particle(&self) -> f64 {
         self.peak_rss as f64 / self.particles as f64
@@ -119,7 +134,7 @@ fn child(per_side: u32, threads: usize, args: &Args) -> Result<()> {
         .num_threads(threads)
         .build()?;
     pool.install(|| -> Result<()> {
-        let mut sim = Simulation::new(&dam_break_scene(per_side));
+        let mut sim = Simulation::new(&bench_scene(&args.physics, per_side));
         sim.world.resource_mut::<SolverArrays>().mode = mode;
         let rss_built = peak_rss_bytes().unwrap_or(0);
         for _ in 0..warmup {
@@ -181,6 +196,7 @@ fn measure(
         .args(["--seconds", &args.seconds.to_string()])
         .args(["--warmup", &args.warmup.to_string()])
         .args(["--neighbours", &args.neighbours])
+        .args(["--physics", &args.physics])
         .output()?;
     if !out.status.success() {
         bail!(
@@ -200,7 +216,16 @@ fn measure(
         steps: f[3].parse()?,
         seconds: f[4].parse()?,
         peak_rss: f[5].parse()?,
+        yardstick: None,
     })
+}
+
+/// The benchmark scene of `physics` with `per_side` fluid particles per side.
+fn bench_scene(physics: &str, per_side: u32) -> sph_ecs::scene::Scene {
+    match physics {
+        "modern" => modern_dam_break_scene(per_side),
+        _ => dam_break_scene(per_side),
+    }
 }
 
 /// Prints where one step's time goes, stage by stage, on one thread.
@@ -268,20 +293,32 @@ fn scaling(args: &Args) -> Result<()> {
         }
     }
     let csv_path = write_csv(&args.out, &rows, &ranges)?;
-    let png = write_png(&args.out, &rows)?;
-    println!("wrote {} and {}", csv_path.display(), png.display());
+    let pngs = write_png(&args.out, &rows)?;
+    let names: Vec<String> = pngs.iter().map(|p| p.display().to_string()).collect();
+    println!("wrote {} and {}", csv_path.display(), names.join(", "));
     Ok(())
 }
 
-/// Measures one size `repeat` times on each thread count; prints and returns each count's
-/// median row with the range of its throughput.
+/// Measures one size `repeat` times on each thread count (and the yardstick beside each run
+/// with `--baseline`); prints and returns each count's median row with its throughput range.
 fn measure_size(exe: &Path, size: &str, args: &Args) -> Result<Vec<(Row, (f64, f64))>> {
     let per_side = per_side_for(parse_count(size)?);
-    let mut runs: Vec<Vec<Row>> = args.threads.iter().map(|_| Vec::new()).collect();
+    let n = args.threads.len();
+    let mut runs: Vec<Vec<Row>> = (0..n).map(|_| Vec::new()).collect();
+    let mut yard: Vec<Vec<(f64, f64)>> = (0..n).map(|_| Vec::new()).collect();
     // Interleaved, so a drift of the machine's speed falls on every thread count alike.
     for _ in 0..args.repeat.max(1) {
         for (k, &threads) in args.threads.iter().enumerate() {
-            runs[k].push(measure(exe, per_side, threads, args, size)?);
+            let row = measure(exe, per_side, threads, args, size)?;
+            if let Some(bin) = &args.baseline {
+                let y = yardstick::run_yardstick(bin, per_side, threads, row.steps)?;
+                yard[k].push((
+                    y.fluid_evals_per_s,
+                    row.fluid_evals_per_s() / y.fluid_evals_per_s,
+                ));
+                eprintln!("{size} × {threads}: yardstick load {:.2}", y.loadavg);
+            }
+            runs[k].push(row);
         }
     }
     let mut one_thread: Option<f64> = None;
@@ -292,7 +329,8 @@ fn measure_size(exe: &Path, size: &str, args: &Args) -> Result<Vec<(Row, (f64, f
             measured[0].evals_per_s(),
             measured[measured.len() - 1].evals_per_s(),
         );
-        let row = measured.swap_remove(measured.len() / 2);
+        let mut row = measured.swap_remove(measured.len() / 2);
+        row.yardstick = median_pair(&mut yard[k]);
         if args.threads[k] == 1 {
             one_thread = Some(row.evals_per_s());
         }
@@ -305,10 +343,22 @@ fn measure_size(exe: &Path, size: &str, args: &Args) -> Result<Vec<(Row, (f64, f
     Ok(medians)
 }
 
+/// The median yardstick rate and the median ratio, each over the interleaved pairs.
+fn median_pair(pairs: &mut [(f64, f64)]) -> Option<(f64, f64)> {
+    if pairs.is_empty() {
+        return None;
+    }
+    let mid = pairs.len() / 2;
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let rate = pairs[mid].0;
+    pairs.sort_by(|a, b| a.1.total_cmp(&b.1));
+    Some((rate, pairs[mid].1))
+}
+
 /// Prints the table's column headings.
 fn print_header(repeat: usize) {
     println!(
-        "{:>9} {:>9} {:>7} {:>6} {:>14} {:>12} {:>11} {:>10} {:>8} {:>8}   (range of {} runs)",
+        "{:>9} {:>9} {:>7} {:>6} {:>14} {:>12} {:>11} {:>10} {:>8} {:>8} {:>9} {:>8}   (range of {} runs)",
         "fluid",
         "particles",
         "threads",
@@ -319,6 +369,8 @@ fn print_header(repeat: usize) {
         "peak MiB",
         "B/part",
         "speedup",
+        "yard-ev/s",
+        "ratio",
         repeat
     );
 }
@@ -326,7 +378,7 @@ fn print_header(repeat: usize) {
 /// Prints one row of the table.
 fn print_row(row: &Row, speedup: &str, (lo, hi): (f64, f64)) {
     println!(
-        "{:>9} {:>9} {:>7} {:>6} {:>14.4e} {:>12.1} {:>11.1} {:>10.1} {:>8.0} {:>8}   ({:.2e}..{:.2e})",
+        "{:>9} {:>9} {:>7} {:>6} {:>14.4e} {:>12.1} {:>11.1} {:>10.1} {:>8.0} {:>8} {:>9} {:>8}   ({:.2e}..{:.2e})",
         row.fluid,
         row.particles,
         row.threads,
@@ -337,6 +389,10 @@ fn print_row(row: &Row, speedup: &str, (lo, hi): (f64, f64)) {
         row.peak_rss as f64 / (1 << 20) as f64,
         row.bytes_per_particle(),
         speedup,
+        row.yardstick
+            .map_or(String::from("-"), |(y, _)| format!("{y:.3e}")),
+        row.yardstick
+            .map_or(String::from("-"), |(_, r)| format!("{r:.3}")),
         lo,
         hi
     );
@@ -345,11 +401,11 @@ fn print_row(row: &Row, speedup: &str, (lo, hi): (f64, f64)) {
 /// Writes `out/scaling.csv`, one line per row with its throughput range; returns its path.
 fn write_csv(out: &Path, rows: &[Row], ranges: &[(f64, f64)]) -> Result<PathBuf> {
     let mut csv = String::from(
-        "fluid,particles,threads,steps,seconds,particle_evals_per_s,ns_per_particle_eval,peak_rss_bytes,bytes_per_particle,min_evals_per_s,max_evals_per_s,ns_per_fluid_eval\n",
+        "fluid,particles,threads,steps,seconds,particle_evals_per_s,ns_per_particle_eval,peak_rss_bytes,bytes_per_particle,min_evals_per_s,max_evals_per_s,ns_per_fluid_eval,yardstick_fluid_evals_per_s,ratio_to_yardstick\n",
     );
     for (r, (lo, hi)) in rows.iter().zip(ranges) {
         csv.push_str(&format!(
-            "{},{},{},{},{:.6},{:.6e},{:.3},{},{:.1},{lo:.6e},{hi:.6e},{:.3}\n",
+            "{},{},{},{},{:.6},{:.6e},{:.3},{},{:.1},{lo:.6e},{hi:.6e},{:.3},{},{}\n",
             r.fluid,
             r.particles,
             r.threads,
@@ -359,7 +415,11 @@ fn write_csv(out: &Path, rows: &[Row], ranges: &[(f64, f64)]) -> Result<PathBuf>
             r.ns_per_eval(),
             r.peak_rss,
             r.bytes_per_particle(),
-            r.ns_per_fluid_eval()
+            r.ns_per_fluid_eval(),
+            r.yardstick
+                .map_or(String::new(), |(y, _)| format!("{y:.6e}")),
+            r.yardstick
+                .map_or(String::new(), |(_, q)| format!("{q:.4}")),
         ));
     }
     let csv_path = out.join("scaling.csv");
@@ -367,41 +427,69 @@ fn write_csv(out: &Path, rows: &[Row], ranges: &[(f64, f64)]) -> Result<PathBuf>
     Ok(csv_path)
 }
 
-/// Draws `out/scaling.png`, ns per particle-evaluation against particles with one line per
-/// thread count; returns its path.
-fn write_png(out: &Path, rows: &[Row]) -> Result<PathBuf> {
+/// Draws `out/scaling.png`, ns per fluid-particle evaluation against fluid particles with one
+/// line per thread count (and the yardstick's beside them), and with `--baseline` also
+/// `out/ratio.png`, sph-ecs's rate over the yardstick's; returns the paths.
+fn write_png(out: &Path, rows: &[Row]) -> Result<Vec<PathBuf>> {
     let mut threads: Vec<usize> = rows.iter().map(|r| r.threads).collect();
-    threads.dedup();
     threads.sort_unstable();
     threads.dedup();
-    let labels: Vec<String> = threads.iter().map(|t| format!("{t} thread(s)")).collect();
-    let points: Vec<Vec<(f64, f64)>> = threads
+    let per_thread = |t: usize, f: &dyn Fn(&Row) -> Option<f64>| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter(|r| r.threads == t)
+            .filter_map(|r| f(r).map(|y| (r.fluid as f64, y)))
+            .collect()
+    };
+    let mut sets: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    let mut ratios: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for &t in &threads {
+        sets.push((
+            format!("sph-ecs, {t} thread(s)"),
+            per_thread(t, &|r| Some(r.ns_per_fluid_eval())),
+        ));
+        let yard = per_thread(t, &|r| r.yardstick.map(|(y, _)| 1e9 / y));
+        if !yard.is_empty() {
+            sets.push((format!("yardstick, {t} thread(s)"), yard));
+            ratios.push((
+                format!("{t} thread(s)"),
+                per_thread(t, &|r| r.yardstick.map(|(_, q)| q)),
+            ));
+        }
+    }
+    let png = out.join("scaling.png");
+    draw(
+        &png,
+        "sph-ecs dam break: cost per fluid-particle evaluation",
+        "ns per fluid-particle evaluation",
+        &sets,
+        true,
+    )?;
+    let mut paths = vec![png];
+    if !ratios.is_empty() {
+        let png = out.join("ratio.png");
+        let title = "sph-ecs fluid-evaluation rate over the yardstick's, interleaved";
+        draw(&png, title, "sph-ecs rate / yardstick rate", &ratios, false)?;
+        paths.push(png);
+    }
+    Ok(paths)
+}
+
+/// One log-x plot of `sets` against fluid particles.
+fn draw(
+    png: &Path,
+    title: &str,
+    y: &str,
+    sets: &[(String, Vec<(f64, f64)>)],
+    log_y: bool,
+) -> Result<()> {
+    let series: Vec<Series> = sets
         .iter()
-        .map(|&t| {
-            rows.iter()
-                .filter(|r| r.threads == t)
-                .map(|r| (r.particles as f64, r.ns_per_eval()))
-                .collect()
-        })
-        .collect();
-    let series: Vec<Series> = labels
-        .iter()
-        .zip(&points)
         .map(|(l, p)| Series {
             label: l,
             points: p,
             style: SeriesStyle::Line,
         })
         .collect();
-    let png = out.join("scaling.png");
-    plot_xy(
-        &png,
-        "sph-ecs dam break, cubic spline h = 1.4 l0: cost per particle-evaluation",
-        "particles (fluid + boundary)",
-        "ns per particle-evaluation",
-        &series,
-        true,
-        true,
-    )?;
-    Ok(png)
+    plot_xy(png, title, "fluid particles", y, &series, true, log_y)?;
+    Ok(())
 }

@@ -4,6 +4,8 @@
 //! Kept in the library so `benches/step.rs` and `src/bin/sph-scaling.rs` measure exactly the same
 //! cases.
 
+pub mod yardstick;
+
 use glam::DVec2;
 use std::path::Path;
 
@@ -21,7 +23,10 @@ use crate::systems::{density, free_surface, ghosts, integrate, interactions, mom
 pub const BENCH_H_RATIO: f64 = 1.4;
 
 /// The paper's dam break (scenes/dambreak.ron), compiled in so benches run from any folder.
-pub const PAPER_SCENE: &str = include_str!("../scenes/dambreak.ron");
+pub const PAPER_SCENE: &str = include_str!("../../scenes/dambreak.ron");
+
+/// The modern preset's dam break (scenes/dambreak_modern.ron), compiled in.
+pub const MODERN_SCENE: &str = include_str!("../../scenes/dambreak_modern.ron");
 
 /// The paper's dam break at its own resolution (about 1545 particles), no snapshots.
 pub fn paper_scene() -> Scene {
@@ -48,6 +53,25 @@ pub fn dam_break_scene(per_side: u32) -> Scene {
     ];
     scene::parse(PAPER_SCENE, Path::new("scenes/dambreak.ron"), &sets)
         .expect("the benchmark scene is valid")
+}
+
+/// The modern preset's dam break (scenes/dambreak_modern.ron: Wendland C2 at h = 1.3 l0, Fourtakas
+/// δ-SPH, artificial viscosity, dynamic walls) with `per_side` × `per_side` fluid particles, Δt at
+/// 0.96 of its CFL bound, no snapshots.
+pub fn modern_dam_break_scene(per_side: u32) -> Scene {
+    let l0 = 0.1 / per_side as f64;
+    let c = (100.0f64 * 9.81 * 0.1).sqrt();
+    let dt = 0.96 * 0.2 * 1.3 * l0 / c;
+    let sets = [
+        format!("spacing={l0:e}"),
+        format!("time_step={dt:e}"),
+        "end=Seconds(1.0)".to_string(),
+        "snapshots=[]".to_string(),
+        "gauges=[]".to_string(),
+        "reference_data=None".to_string(),
+    ];
+    scene::parse(MODERN_SCENE, Path::new("scenes/dambreak_modern.ron"), &sets)
+        .expect("the modern benchmark scene is valid")
 }
 
 /// Fluid particles per side of the column for about `fluid` fluid particles.
