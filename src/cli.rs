@@ -115,13 +115,15 @@ fn cli_main(app: &dyn WorldFactory, args: impl IntoIterator<Item = std::ffi::OsS
 
 /// `--plan`: the particle counts and the ordered systems; nothing runs.
 fn print_plan(app: &dyn WorldFactory, cli: &Cli, loaded: &scene::LoadedScene) -> i32 {
-    let sim = match Simulation::from_app(app, &loaded.scene) {
+    let mut sim = match Simulation::from_app(app, &loaded.scene) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
             return EXIT_INPUT;
         }
     };
+    // As the run would: the plan then says when the components are written.
+    sim.set_lazy_components(true);
     let info = sim.info();
     println!(
         "scene {} ({}): {} particles ({} fluid, {} wall, {} ghost)",

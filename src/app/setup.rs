@@ -158,6 +158,7 @@ pub fn insert_resources(
     world.insert_resource(SolverArrays::default());
     world.insert_resource(GatherScratch::default());
     world.insert_resource(Health::default());
+    world.insert_resource(crate::ecs::resources::ComponentSync::default());
     if s.periodic.x || s.periodic.y {
         world.insert_resource(crate::systems::periodic::PeriodicBox {
             lo: DVec2::ZERO,

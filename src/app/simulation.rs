@@ -6,10 +6,13 @@ use crate::app::sph_app::{AppError, SphApp, WorldFactory};
 use crate::ecs::components::*;
 use crate::ecs::health::{Failure, Health};
 use crate::ecs::plan::Plan;
-use crate::ecs::resources::{Features, Integrator, SceneFeatures, SetupInfo, SimClock, SimParams};
+use crate::ecs::resources::{
+    ComponentSync, Features, Integrator, SceneFeatures, SetupInfo, SimClock, SimParams,
+};
 use crate::ecs::sets::SphStep;
 use crate::output::Snapshot;
 use crate::scene::Scene;
+use crate::systems::writeback::force_writeback;
 
 /// The order of kinds in a snapshot.
 const SNAPSHOT_ORDER: [Kind; 3] = [Kind::Fluid, Kind::Wall, Kind::Ghost];
@@ -69,16 +72,69 @@ impl Simulation {
         *self.world.resource::<SetupInfo>()
     }
 
-    /// The printable schedule plan.
+    /// The printable schedule plan, with when the components are written back.
     pub fn plan(&self) -> String {
         let f = *self.world.resource::<Features>();
         let n = self.world.resource::<SceneFeatures>();
         let i = *self.world.resource::<Integrator>();
-        self.world.resource::<Plan>().render(&f, n, i)
+        let plan = self.world.resource::<Plan>();
+        let mut s = plan.render(&f, n, i);
+        let lazy = self
+            .world
+            .get_resource::<ComponentSync>()
+            .is_some_and(|c| c.lazy);
+        s.push_str(&if lazy {
+            "components: written back for outputs, checkpoints and dropped particles only \
+             (no system reads them during a step); the gather is skipped likewise\n"
+                .to_string()
+        } else {
+            let users = plan.component_level_systems();
+            let why = if users.is_empty() {
+                "(Simulation::step's default)".to_string()
+            } else {
+                format!("(component-level systems: {})", users.join(", "))
+            };
+            format!("components: written back and gathered every step {why}\n")
+        });
+        s
     }
 
-    /// Copies the components into a snapshot (fluid first, then walls, then ghosts).
+    /// Lets the arrays carry the state between steps and writes the components only when asked
+    /// ([`Simulation::sync_components`], which [`Simulation::snapshot`] calls), unless a system
+    /// of the schedule reads or writes particle components. Returns whether it is on.
+    pub fn set_lazy_components(&mut self, on: bool) -> bool {
+        let allowed = self
+            .world
+            .resource::<Plan>()
+            .component_level_systems()
+            .is_empty();
+        self.sync_components();
+        let lazy = on && allowed;
+        self.world.get_resource_or_init::<ComponentSync>().lazy = lazy;
+        lazy
+    }
+
+    /// Writes the arrays' state into the components if a lazy step left them behind (not after
+    /// a failed health check: the components then keep the last good state).
+    pub fn sync_components(&mut self) {
+        let behind = self
+            .world
+            .get_resource::<ComponentSync>()
+            .is_some_and(|c| c.behind);
+        if !behind || self.world.resource::<Health>().failure.is_some() {
+            return;
+        }
+        self.world
+            .run_system_cached(force_writeback)
+            .expect("the writeback's resources exist in a built world");
+        let clock = self.clock();
+        self.world.resource_mut::<Health>().last_good = clock;
+    }
+
+    /// Copies the components into a snapshot (fluid first, then walls, then ghosts), after
+    /// [`Simulation::sync_components`].
     pub fn snapshot(&mut self) -> Snapshot {
+        self.sync_components();
         let clock = self.clock();
         let tn = self.params().tn(clock.time);
         let mut snap = Snapshot {

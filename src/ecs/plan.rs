@@ -117,7 +117,35 @@ pub struct Plan {
     pub entries: Vec<PlanEntry>,
 }
 
+/// The built-in plugins whose systems touch only the solver arrays and resources, never a
+/// particle component (the gather and the writeback are the bridge).
+const ARRAY_LEVEL_PLUGINS: [&str; 12] = [
+    "neighbours",
+    "density",
+    "ghosts",
+    "free surface",
+    "momentum",
+    "kernel correction",
+    "integrator",
+    "health",
+    "writeback",
+    "obstacles",
+    "gauges",
+    "shifting",
+];
+
 impl Plan {
+    /// The systems that may read or write particle components during a step: every system of a
+    /// plugin other than the array-level built-ins (so every user system), and the periodic
+    /// box's wrap of the positions. While there is one, components are written back every step.
+    pub fn component_level_systems(&self) -> Vec<&str> {
+        self.entries
+            .iter()
+            .filter(|e| !ARRAY_LEVEL_PLUGINS.contains(&e.plugin))
+            .map(|e| e.system.as_str())
+            .collect()
+    }
+
     /// The entries of one slot, in execution order.
     pub fn in_slot(&self, slot: Slot) -> impl Iterator<Item = &PlanEntry> {
         self.entries.iter().filter(move |e| e.slot == slot)

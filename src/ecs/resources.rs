@@ -261,3 +261,18 @@ impl SetupInfo {
         self.fluid + self.wall + self.ghost
     }
 }
+
+/// When the solver arrays are copied back into the particle components.
+///
+/// By default every step ends with the writeback, so a system or a test reading components sees
+/// the step's state. The `sph-ecs` driver turns `lazy` on when no system in the schedule reads
+/// or writes particle components ([`crate::ecs::plan::Plan::component_level_systems`]): the
+/// arrays then carry the state from step to step, and the components are written only for an
+/// output, a checkpoint or a dropped particle ([`crate::app::simulation::Simulation::sync_components`]).
+#[derive(Resource, Clone, Copy, Debug, Default)]
+pub struct ComponentSync {
+    /// Skip the per-step writeback and gather.
+    pub lazy: bool,
+    /// The arrays are ahead of the components (a lazy step skipped the writeback).
+    pub behind: bool,
+}

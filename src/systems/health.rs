@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use crate::ecs::components::*;
 pub use crate::ecs::health::{Failure, Health};
 use crate::ecs::plan::Plan;
-use crate::ecs::resources::{SetupInfo, SimClock, SimParams};
+use crate::ecs::resources::{ComponentSync, SetupInfo, SimClock, SimParams};
 use crate::ecs::sets::{STAGE_SETS, Slot, SphStage, SphStep, StepSystems};
 use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 pub use crate::scene::health::{CheckpointEvery, HealthAction, HealthConfig};
@@ -127,14 +127,15 @@ pub fn failing_particles(
 
 /// Checks every particle after the step: finite values, density band, domain, speed, spacing.
 ///
-/// On a failure with `Stop` (or past the `Drop` limit) the components keep the last good state:
+/// On a failure with `Stop` (or past the `Drop` limit) the components keep the last good state
+/// (under [`ComponentSync::lazy`], the state of their last sync):
 /// the slot map is cleared so the writeback that follows copies nothing, and the clock goes back
 /// one step. With `Drop`, failing fluid particles are despawned and the step is kept.
 pub fn check_health(
     mut arrays: ResMut<SolverArrays>,
     params: Res<SimParams>,
     config: Option<Res<HealthConfig>>,
-    info: Option<Res<SetupInfo>>,
+    (info, sync): (Option<Res<SetupInfo>>, Option<Res<ComponentSync>>),
     mut clock: ResMut<SimClock>,
     mut health: ResMut<Health>,
     mut commands: Commands,
@@ -145,7 +146,10 @@ pub fn check_health(
     let failed = failing_particles(a, config, &params);
     health.dropped_last_step.clear();
     if failed.is_empty() {
-        health.last_good = *clock;
+        // A lazy run's components hold the state of their last sync: a stop rolls back to that.
+        if !sync.is_some_and(|s| s.lazy) {
+            health.last_good = *clock;
+        }
         return;
     }
     let describe = |(i, check): &(usize, String), others: usize, first_nf: &Option<String>| {

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::ecs::components::*;
-use crate::ecs::resources::SimParams;
+use crate::ecs::resources::{ComponentSync, SimParams};
 use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 use crate::systems::health::{Failure, Health};
 
@@ -62,14 +62,26 @@ pub fn rebuild_neighbours(
     mut scratch: ResMut<GatherScratch>,
     mut health: ResMut<Health>,
     params: Res<SimParams>,
+    sync: Option<Res<ComponentSync>>,
     q: GatherQuery,
 ) {
     let scratch = &mut *scratch;
     let a = &mut *arrays;
-    scratch.ghost_src.clear();
-    let same = scratch.rank.len() == a.len()
-        && q.iter().len() == a.len()
-        && gather_in_place(a, scratch, &q);
+    let counts_match = scratch.rank.len() == a.len() && q.iter().len() == a.len();
+    let same = if sync.is_some_and(|s| s.behind) {
+        // A lazy run: the arrays hold the state and the components are older, so nothing is
+        // read from them; `ghost_src` is kept from the last gather.
+        if !counts_match {
+            let msg = "particles were spawned or despawned while the components were behind \
+                       the solver arrays: call Simulation::sync_components first";
+            health.fail(Failure::Neighbours(msg.into()));
+            return;
+        }
+        true
+    } else {
+        scratch.ghost_src.clear();
+        counts_match && gather_in_place(a, scratch, &q)
+    };
     if !same {
         gather_in_storage_order(a, scratch, &q);
     }

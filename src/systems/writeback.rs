@@ -4,6 +4,8 @@ use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
 use crate::ecs::components::*;
+use crate::ecs::health::Health;
+use crate::ecs::resources::ComponentSync;
 use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 
 /// The components the writeback sets.
@@ -20,10 +22,36 @@ pub type WritebackQuery<'w, 's> = Query<
     ),
 >;
 
+/// Copies the integrated state back to the components; under [`ComponentSync::lazy`] only when
+/// the step dropped particles (the next gather must see who is left), else it marks the
+/// components behind.
+pub fn writeback(
+    arrays: Res<SolverArrays>,
+    health: Res<Health>,
+    mut sync: ResMut<ComponentSync>,
+    q: WritebackQuery,
+) {
+    if sync.lazy && health.dropped_last_step.is_empty() {
+        sync.behind = true;
+        return;
+    }
+    write_components(&arrays, q);
+    sync.behind = false;
+}
+
+/// The writeback whatever the sync mode: for outputs and checkpoints of a lazy run.
+pub fn force_writeback(
+    arrays: Res<SolverArrays>,
+    mut sync: ResMut<ComponentSync>,
+    q: WritebackQuery,
+) {
+    write_components(&arrays, q);
+    sync.behind = false;
+}
+
 /// Copies the integrated state of every particle back to its components, table by table and in
 /// parallel over each table's rows (bevy's contiguous access: the rows of a table are slices).
-pub fn writeback(arrays: Res<SolverArrays>, mut q: WritebackQuery) {
-    let a = &*arrays;
+fn write_components(a: &SolverArrays, mut q: WritebackQuery) {
     let tables = q
         .contiguous_iter_mut()
         .expect("the particle components are table-stored (components.rs), so the query is dense");

@@ -63,6 +63,7 @@ impl CheckpointPolicy {
         interrupted: bool,
         say: &dyn Fn(String),
     ) -> Result<(), RunError> {
+        sim.sync_components();
         match capture(&mut sim.world, scene, out.driver_state()) {
             Ok(ck) => {
                 ck.write(&self.path)?;

@@ -55,6 +55,9 @@ pub fn run(
         }
         None => Simulation::from_app(app, scene).map_err(|e| RunError::Input(e.to_string()))?,
     };
+    // Outputs and checkpoints sync the components; nothing else reads them unless a plugin's
+    // system does (then the writeback stays in every step).
+    sim.set_lazy_components(true);
     announce(&sim, scene, opts, resume.is_some(), &say);
     let mut out = Outputs::new(loaded, opts, sim.info().mass);
     if let Some(ck) = &resume {
