@@ -3,7 +3,8 @@
 
 Usage: python3 tests/read_vtu.py FILE.vtu
 
-Prints {"points": N, "fields": {name: [components, sum], ...}}. Used by tests/vtk_meshio.rs to
+Prints {"points": N, "points_sum": S, "cells": C, "fields": {name: [components, sum], ...}},
+S the sum of every point coordinate and C the number of cells. Used by tests/vtk_meshio.rs to
 check that our VTK writer produces files a third-party reader understands.
 Exit status 3 means meshio is not installed.
 """
@@ -28,7 +29,13 @@ def main() -> None:
         components = 1 if values.ndim == 1 else int(values.shape[1])
         # float() of a float64 sum keeps full precision; json prints floats with repr.
         fields[name] = [components, float(values.astype("float64").sum())]
-    print(json.dumps({"points": int(len(mesh.points)), "fields": fields}))
+    summary = {
+        "points": int(len(mesh.points)),
+        "points_sum": float(mesh.points.astype("float64").sum()),
+        "cells": int(sum(len(block.data) for block in mesh.cells)),
+        "fields": fields,
+    }
+    print(json.dumps(summary))
 
 
 if __name__ == "__main__":

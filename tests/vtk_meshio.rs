@@ -1,5 +1,6 @@
-//! Reads a `.vtu` written by `write_vtu` back with the third-party Python reader meshio, so the
-//! files are known to open outside this crate (ParaView uses the same VTK XML format).
+//! Reads `.vtu` files written by `write_vtu` (the binary default and ASCII) back with the
+//! third-party Python reader meshio, so the files are known to open outside this crate (ParaView
+//! uses the same VTK XML format).
 //!
 //! Ignored by default, as it needs Python's meshio (`pip install meshio`); run it with
 //! `cargo test --release --test vtk_meshio -- --ignored`, as .ci/run does. tests/vtu_reader.rs
@@ -10,17 +11,18 @@ use std::process::Command;
 
 use glam::DVec2;
 use sph_ecs::ecs::components::Kind;
-use sph_ecs::output::{Snapshot, vtk::write_vtu};
+use sph_ecs::output::Snapshot;
+use sph_ecs::output::vtk::{VtkFormat, write_vtu};
 
-/// Twelve particles of all three kinds with distinct, non-round values.
-fn snapshot() -> Snapshot {
+/// `n` particles of all three kinds with distinct, non-round values.
+fn snapshot(n: usize) -> Snapshot {
     let kinds = [Kind::Fluid, Kind::Wall, Kind::Ghost];
     let mut s = Snapshot {
         time: 0.0505,
         tn: 0.5,
         ..Snapshot::default()
     };
-    for i in 0..12 {
+    for i in 0..n {
         let f = i as f64;
         s.position
             .push(DVec2::new(0.1 * f + 1.0 / 3.0, 0.05 * f * f));
@@ -71,29 +73,80 @@ fn json_field(json: &str, name: &str) -> (usize, f64) {
 #[test]
 #[ignore = "needs Python's meshio: cargo test --release --test vtk_meshio -- --ignored"]
 fn meshio_reads_what_write_vtu_wrote() {
-    let snap = snapshot();
+    // Twelve particles, and enough for arrays of several compressed blocks.
+    for n in [12, 3 * 8192 + 5] {
+        for format in [VtkFormat::Binary, VtkFormat::Ascii] {
+            if !meshio_reads(&snapshot(n), format) {
+                return;
+            }
+        }
+    }
+}
+
+/// What a file of `format` holds for `x`: Float32 in binary, the exact value in ASCII.
+fn stored(x: f64, format: VtkFormat) -> f64 {
+    match format {
+        VtkFormat::Binary => f64::from(x as f32),
+        VtkFormat::Ascii => x,
+    }
+}
+
+/// Checks meshio's reading of `snap` written in `format`; false when meshio is missing.
+fn meshio_reads(snap: &Snapshot, format: VtkFormat) -> bool {
     let dir = tempfile::tempdir().unwrap();
     let vtu = dir.path().join("snap.vtu");
-    write_vtu(&vtu, &snap).unwrap();
+    write_vtu(&vtu, snap, format).unwrap();
 
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/read_vtu.py");
     let out = match Command::new("python3").arg(&script).arg(&vtu).output() {
         Ok(out) => out,
-        Err(e) => return missing(&format!("cannot run python3 ({e})")),
+        Err(e) => {
+            missing(&format!("cannot run python3 ({e})"));
+            return false;
+        }
     };
     let stderr = String::from_utf8_lossy(&out.stderr);
     // The script exits with 3 when `import meshio` fails.
     if out.status.code() == Some(3) {
-        return missing("python3 cannot import meshio");
+        missing("python3 cannot import meshio");
+        return false;
     }
-    assert!(out.status.success(), "read_vtu.py failed: {stderr}");
+    assert!(
+        out.status.success(),
+        "read_vtu.py failed on {format:?}: {stderr}"
+    );
     let json = String::from_utf8(out.stdout).unwrap();
 
     assert_eq!(json_number(&json, "points"), snap.len() as f64);
+    assert_eq!(json_number(&json, "cells"), snap.len() as f64);
+    let coords: Vec<f64> = snap
+        .position
+        .iter()
+        .flat_map(|p| [p.x, p.y])
+        .map(|x| stored(x, format))
+        .collect();
+    let want: f64 = coords.iter().sum();
+    let scale: f64 = coords
+        .iter()
+        .map(|v| v.abs())
+        .sum::<f64>()
+        .max(f64::MIN_POSITIVE);
+    let got = json_number(&json, "points_sum");
+    assert!(
+        (got - want).abs() <= 1e-12 * scale,
+        "{format:?} points: meshio sum {got}, written {want}"
+    );
     // Exactly our five point-data arrays.
     assert_eq!(json.matches('[').count(), 5, "{json}");
 
-    let vel: Vec<f64> = snap.velocity.iter().flat_map(|v| [v.x, v.y, 0.0]).collect();
+    let vel: Vec<f64> = snap
+        .velocity
+        .iter()
+        .flat_map(|v| [v.x, v.y, 0.0])
+        .map(|x| stored(x, format))
+        .collect();
+    let density: Vec<f64> = snap.density.iter().map(|&x| stored(x, format)).collect();
+    let pressure: Vec<f64> = snap.pressure.iter().map(|&x| stored(x, format)).collect();
     let kind: Vec<f64> = snap.kind.iter().map(|k| f64::from(k.code())).collect();
     let free: Vec<f64> = snap
         .free_surface
@@ -102,8 +155,8 @@ fn meshio_reads_what_write_vtu_wrote() {
         .collect();
     let expected: [(&str, usize, &[f64]); 5] = [
         ("velocity", 3, &vel),
-        ("density", 1, &snap.density),
-        ("pressure", 1, &snap.pressure),
+        ("density", 1, &density),
+        ("pressure", 1, &pressure),
         ("kind", 1, &kind),
         ("free_surface", 1, &free),
     ];
@@ -119,7 +172,8 @@ fn meshio_reads_what_write_vtu_wrote() {
             .max(f64::MIN_POSITIVE);
         assert!(
             (sum - want).abs() <= 1e-12 * scale,
-            "{name}: meshio sum {sum}, written {want}"
+            "{format:?} {name}: meshio sum {sum}, written {want}"
         );
     }
+    true
 }

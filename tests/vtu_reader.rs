@@ -1,13 +1,15 @@
-//! Reads a `.vtu` written by `write_vtu` back with the independent Rust VTK reader `vtkio`, so
-//! the files are known to parse as VTK XML UnstructuredGrid with nothing but the Rust toolchain.
-//! (tests/vtk_meshio.rs does the same with Python's meshio; it runs only when asked for.)
+//! Reads `.vtu` files written by `write_vtu` back with the independent Rust VTK reader `vtkio`, so
+//! the files are known to parse as VTK XML UnstructuredGrid with nothing but the Rust toolchain:
+//! the binary default (zlib, base64) and ASCII. (tests/vtk_meshio.rs does the same with Python's
+//! meshio; it runs only when asked for.)
 
 use std::path::Path;
 
 use glam::DVec2;
 use sph_ecs::app::simulation::Simulation;
 use sph_ecs::ecs::components::Kind;
-use sph_ecs::output::{Snapshot, vtk::write_vtu};
+use sph_ecs::output::Snapshot;
+use sph_ecs::output::vtk::{VtkFormat, write_vtu};
 use sph_ecs::scene::load;
 use vtkio::model::{Attribute, CellType, DataSet, Piece, UnstructuredGridPiece, VertexNumbers};
 use vtkio::{IOBuffer, Vtk};
@@ -15,11 +17,14 @@ use vtkio::{IOBuffer, Vtk};
 /// The point-data arrays the writer promises, in file order.
 const ARRAYS: [&str; 5] = ["velocity", "density", "pressure", "kind", "free_surface"];
 
+/// Both formats, the default first.
+const FORMATS: [VtkFormat; 2] = [VtkFormat::Binary, VtkFormat::Ascii];
+
 /// Writes `snap` to a temporary `.vtu` and returns the one inline piece vtkio reads from it.
-fn write_and_read(snap: &Snapshot) -> UnstructuredGridPiece {
+fn write_and_read(snap: &Snapshot, format: VtkFormat) -> UnstructuredGridPiece {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("snap.vtu");
-    write_vtu(&path, snap).unwrap();
+    write_vtu(&path, snap, format).unwrap();
     let vtk = Vtk::import(&path).unwrap_or_else(|e| panic!("vtkio cannot read the file: {e:?}"));
     let DataSet::UnstructuredGrid { mut pieces, .. } = vtk.data else {
         panic!("the file is not read as an UnstructuredGrid");
@@ -31,20 +36,30 @@ fn write_and_read(snap: &Snapshot) -> UnstructuredGridPiece {
     }
 }
 
-/// The values of the point-data array `name`, which must hold `components` Float64 per point.
-fn f64_array(piece: &UnstructuredGridPiece, name: &str, components: usize) -> Vec<f64> {
-    let a = array(piece, name, components);
-    match &a.data {
-        IOBuffer::F64(v) => v.clone(),
-        other => panic!("{name} is read as {}, not Float64", buffer_type(other)),
+/// The real values of `b`, which must be Float32 in a binary file and Float64 in an ASCII one.
+fn reals(what: &str, b: &IOBuffer, format: VtkFormat) -> Vec<f64> {
+    match (format, b) {
+        (VtkFormat::Binary, IOBuffer::F32(v)) => v.iter().map(|&x| f64::from(x)).collect(),
+        (VtkFormat::Ascii, IOBuffer::F64(v)) => v.clone(),
+        _ => panic!("{what} is read as {} in a {format:?} file", buffer_type(b)),
     }
 }
 
-/// The values of the point-data array `name`, which must hold one Int32 per point.
-fn i32_array(piece: &UnstructuredGridPiece, name: &str) -> Vec<i32> {
-    match &array(piece, name, 1).data {
-        IOBuffer::I32(v) => v.clone(),
-        other => panic!("{name} is read as {}, not Int32", buffer_type(other)),
+/// The integer values of `b`, which must be UInt8 in a binary file and Int32 in an ASCII one.
+fn flags(what: &str, b: &IOBuffer, format: VtkFormat) -> Vec<i64> {
+    match (format, b) {
+        (VtkFormat::Binary, IOBuffer::U8(v)) => v.iter().map(|&x| i64::from(x)).collect(),
+        (VtkFormat::Ascii, IOBuffer::I32(v)) => v.iter().map(|&x| i64::from(x)).collect(),
+        _ => panic!("{what} is read as {} in a {format:?} file", buffer_type(b)),
+    }
+}
+
+/// What a file of `format` must hold for the value `x`: x itself in ASCII (`{}` on f64
+/// round-trips exactly), its Float32 rounding in binary.
+fn stored(x: f64, format: VtkFormat) -> f64 {
+    match format {
+        VtkFormat::Binary => f64::from(x as f32),
+        VtkFormat::Ascii => x,
     }
 }
 
@@ -55,11 +70,7 @@ fn buffer_type(b: &IOBuffer) -> String {
 }
 
 /// The point-data array `name`, checked for its component count and length.
-fn array<'a>(
-    piece: &'a UnstructuredGridPiece,
-    name: &str,
-    components: usize,
-) -> &'a vtkio::model::DataArray {
+fn array<'a>(piece: &'a UnstructuredGridPiece, name: &str, components: usize) -> &'a IOBuffer {
     // vtkio drops an array it cannot parse (e.g. a wrong value count) instead of failing, so a
     // missing name is the symptom of a malformed array.
     let a = piece
@@ -77,7 +88,7 @@ fn array<'a>(
         components * piece.num_points(),
         "{name} values"
     );
-    a
+    &a.data
 }
 
 /// Asserts `got == want`; names the first differing entry instead of dumping every value.
@@ -88,18 +99,23 @@ fn assert_same<T: PartialEq + std::fmt::Debug>(what: &str, got: &[T], want: &[T]
     }
 }
 
-/// Asserts that what vtkio reads back from the written file is `snap`, value for value.
-fn assert_round_trip(snap: &Snapshot) {
+/// Asserts that what vtkio reads back from the file written in `format` is `snap`, value for
+/// value (to Float32 rounding in binary).
+fn assert_round_trip(snap: &Snapshot, format: VtkFormat) {
     let n = snap.len();
-    let piece = write_and_read(snap);
+    let piece = write_and_read(snap, format);
     assert_eq!(piece.num_points(), n, "points");
 
-    // Positions and velocities are written as 3D with z = 0; `{}` on f64 round-trips exactly.
-    let flat = |v: &[DVec2]| -> Vec<f64> { v.iter().flat_map(|p| [p.x, p.y, 0.0]).collect() };
-    match &piece.points {
-        IOBuffer::F64(p) => assert_same("positions", p, &flat(&snap.position)),
-        other => panic!("points are read as {}, not Float64", buffer_type(other)),
-    }
+    // Positions and velocities are written as 3D with z = 0.
+    let flat = |v: &[DVec2]| -> Vec<f64> {
+        v.iter()
+            .flat_map(|p| [p.x, p.y, 0.0])
+            .map(|x| stored(x, format))
+            .collect()
+    };
+    let scalars = |v: &[f64]| -> Vec<f64> { v.iter().map(|&x| stored(x, format)).collect() };
+    let positions = reals("points", &piece.points, format);
+    assert_same("positions", &positions, &flat(&snap.position));
 
     // One vertex cell per particle.
     match &piece.cells.cell_verts {
@@ -120,18 +136,15 @@ fn assert_round_trip(snap: &Snapshot) {
 
     let names: Vec<&str> = piece.data.point.iter().map(Attribute::name).collect();
     assert_eq!(names, ARRAYS, "point arrays");
-    let velocity = f64_array(&piece, "velocity", 3);
-    assert_same("velocity", &velocity, &flat(&snap.velocity));
-    assert_same("density", &f64_array(&piece, "density", 1), &snap.density);
-    assert_same(
-        "pressure",
-        &f64_array(&piece, "pressure", 1),
-        &snap.pressure,
-    );
-    let kind: Vec<i32> = snap.kind.iter().map(|k| i32::from(k.code())).collect();
-    assert_same("kind", &i32_array(&piece, "kind"), &kind);
-    let free: Vec<i32> = snap.free_surface.iter().map(|&f| i32::from(f)).collect();
-    assert_same("free_surface", &i32_array(&piece, "free_surface"), &free);
+    let real = |name: &str, components| reals(name, array(&piece, name, components), format);
+    assert_same("velocity", &real("velocity", 3), &flat(&snap.velocity));
+    assert_same("density", &real("density", 1), &scalars(&snap.density));
+    assert_same("pressure", &real("pressure", 1), &scalars(&snap.pressure));
+    let flag = |name: &str| flags(name, array(&piece, name, 1), format);
+    let kind: Vec<i64> = snap.kind.iter().map(|k| i64::from(k.code())).collect();
+    assert_same("kind", &flag("kind"), &kind);
+    let free: Vec<i64> = snap.free_surface.iter().map(|&f| i64::from(f)).collect();
+    assert_same("free_surface", &flag("free_surface"), &free);
 }
 
 /// The snapshot of the paper's dam break after `steps` time steps.
@@ -161,11 +174,13 @@ fn vtkio_reads_a_short_dam_break_run() {
         "nothing moves"
     );
     assert!(snap.pressure.iter().any(|&p| p != 0.0), "no pressure");
-    assert_round_trip(&snap);
+    for format in FORMATS {
+        assert_round_trip(&snap, format);
+    }
 }
 
 #[test]
-fn vtkio_reads_awkward_values_exactly() {
+fn vtkio_reads_awkward_values_exactly_or_to_float32() {
     // Non-round, negative, tiny and huge values: any loss of precision or sign shows.
     let kinds = [Kind::Fluid, Kind::Wall, Kind::Ghost];
     let mut snap = Snapshot {
@@ -185,7 +200,9 @@ fn vtkio_reads_awkward_values_exactly() {
         snap.kind.push(kinds[i % 3]);
         snap.free_surface.push(i % 4 == 0);
     }
-    assert_round_trip(&snap);
+    for format in FORMATS {
+        assert_round_trip(&snap, format);
+    }
 }
 
 #[test]
@@ -199,5 +216,61 @@ fn vtkio_reads_a_single_particle() {
         free_surface: vec![true],
         ..Snapshot::default()
     };
-    assert_round_trip(&snap);
+    for format in FORMATS {
+        assert_round_trip(&snap, format);
+    }
+}
+
+#[test]
+fn vtkio_reads_arrays_of_many_blocks() {
+    // 3 × 8192 particles: the Float32 and Int32 arrays fill their last 32 KiB block exactly,
+    // the case where VTK's header may say 0 for the last block's size.
+    let n = 3 * 8192;
+    let kinds = [Kind::Fluid, Kind::Wall, Kind::Ghost];
+    let mut snap = Snapshot::default();
+    for i in 0..n {
+        let f = i as f64;
+        snap.position
+            .push(DVec2::new((f * 0.618).fract(), f / n as f64));
+        snap.velocity
+            .push(DVec2::new((f * 0.1).sin(), (f * 0.3).cos()));
+        snap.density.push(1000.0 + (f * 0.7).sin());
+        snap.pressure.push(9810.0 * (f * 0.01).cos());
+        snap.kind.push(kinds[i % 3]);
+        snap.free_surface.push(i % 5 == 0);
+    }
+    for format in FORMATS {
+        assert_round_trip(&snap, format);
+    }
+}
+
+#[test]
+#[ignore = "a timing: cargo test --release --test vtu_reader -- --ignored --nocapture"]
+fn one_million_particles_write_quickly_and_small() {
+    let n = 1_000_000;
+    // A lattice of 1000 × 1000 with smooth fields, like a resolved tank.
+    let mut snap = Snapshot::default();
+    for i in 0..n {
+        let (x, y) = ((i % 1000) as f64 * 1e-3, (i / 1000) as f64 * 1e-3);
+        snap.position.push(DVec2::new(x + 1e-5 * (7.0 * y).sin(), y));
+        snap.velocity
+            .push(DVec2::new((3.0 * x).sin() * y, (2.0 * y).cos() * 0.1));
+        snap.density.push(1000.0 + 0.5 * (1.0 - y) + 1e-3 * (x * 40.0).sin());
+        snap.pressure.push(9810.0 * (1.0 - y) + (x * 17.0).cos());
+        snap.kind.push(if i % 97 == 0 { Kind::Wall } else { Kind::Fluid });
+        snap.free_surface.push(y > 0.995);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for format in FORMATS {
+        let path = dir.path().join(format!("{format:?}.vtu"));
+        let start = std::time::Instant::now();
+        write_vtu(&path, &snap, format).unwrap();
+        let seconds = start.elapsed().as_secs_f64();
+        let bytes = std::fs::metadata(&path).unwrap().len();
+        println!(
+            "{format:?}: {n} particles, {:.1} B per particle, written in {seconds:.2} s on {} threads",
+            bytes as f64 / n as f64,
+            rayon::current_num_threads()
+        );
+    }
 }

@@ -106,8 +106,8 @@ pub struct Checkpoint {
 }
 
 /// The scene with every field that does not change the computed states set to a fixed value, as
-/// text: a run may be resumed with another end, snapshots, output interval, name or health
-/// settings, but not other physics.
+/// text: a run may be resumed with another end, snapshots, output interval or format, name or
+/// health settings, but not other physics.
 pub fn fingerprint(scene: &Scene) -> String {
     let mut s = scene.clone();
     s.name = String::new();
@@ -115,6 +115,7 @@ pub fn fingerprint(scene: &Scene) -> String {
     s.end = crate::scene::Time::Seconds(0.0);
     s.snapshots.clear();
     s.output_every = 1;
+    s.vtk_format = Default::default();
     s.reference_data = None;
     s.health = Default::default();
     format!("{s:#?}")
@@ -305,7 +306,7 @@ fn check_scene(
     let fp = world_fingerprint(world, scene);
     if fp != ck.fingerprint {
         return Err(CheckpointError::WrongScene(format!(
-            "the checkpoint was written for other physics, in the scene or in the program's systems ({}); only end, snapshots, output_every, name, description, reference_data and health may change on a resume",
+            "the checkpoint was written for other physics, in the scene or in the program's systems ({}); only end, snapshots, output_every, vtk_format, name, description, reference_data and health may change on a resume",
             first_difference(&ck.fingerprint, &fp)
         )));
     }

@@ -5,6 +5,7 @@ pub mod csv;
 pub mod diagnostics;
 pub mod plot;
 pub mod vtk;
+mod vtk_binary;
 
 use glam::DVec2;
 

@@ -1,19 +1,35 @@
-//! VTK XML output: one ASCII `.vtu` per snapshot and a `.pvd` collection tying them into an
-//! animation, so ParaView (or meshio) can open a run directly.
+//! VTK XML output: one `.vtu` per snapshot (binary by default, ASCII on request) and a `.pvd`
+//! collection tying them into an animation, so ParaView (or meshio) can open a run directly.
 
 use std::io::{self, Write};
 use std::path::Path;
 
+use serde::Deserialize;
+
 use super::Snapshot;
 use super::atomic::write_atomic;
+use super::vtk_binary::write_binary_to;
 
 /// VTK cell type of a single point.
-const VTK_VERTEX: u8 = 1;
+pub(super) const VTK_VERTEX: u8 = 1;
 
-/// Writes `snap` as a VTK UnstructuredGrid (ASCII) with one vertex cell per particle.
-pub fn write_vtu(path: &Path, snap: &Snapshot) -> io::Result<()> {
+/// How `.vtu` snapshots are encoded: the scene's `vtk_format`.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum VtkFormat {
+    /// zlib-compressed base64, Float32 fields and UInt8 flags: about 30 B per particle.
+    #[default]
+    Binary,
+    /// Text, Float64 fields exact to the last bit: about 150 B per particle.
+    Ascii,
+}
+
+/// Writes `snap` as a VTK UnstructuredGrid with one vertex cell per particle, atomically.
+pub fn write_vtu(path: &Path, snap: &Snapshot, format: VtkFormat) -> io::Result<()> {
     check_lengths(snap)?;
-    write_atomic(path, |w| write_vtu_to(w, snap))
+    match format {
+        VtkFormat::Binary => write_atomic(path, |w| write_binary_to(w, snap)),
+        VtkFormat::Ascii => write_atomic(path, |w| write_vtu_to(w, snap)),
+    }
 }
 
 /// Every per-particle array must have one entry per particle, or the file would be corrupt.
@@ -35,16 +51,22 @@ fn check_lengths(snap: &Snapshot) -> io::Result<()> {
     }
 }
 
-/// The body of [`write_vtu`]; `{}` on f64 prints the shortest string that round-trips exactly.
-fn write_vtu_to(w: &mut dyn Write, snap: &Snapshot) -> io::Result<()> {
+/// The file up to the opening `<Piece>`, `compressor` naming the VTK compressor if any.
+pub(super) fn write_head(
+    w: &mut dyn Write,
+    snap: &Snapshot,
+    compressor: Option<&str>,
+) -> io::Result<()> {
     let n = snap.len();
+    let compressor = compressor.map_or(String::new(), |c| format!(r#" compressor="{c}""#));
     writeln!(w, r#"<?xml version="1.0"?>"#)?;
     writeln!(
         w,
-        r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64">"#
+        r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64"{compressor}>"#
     )?;
     writeln!(w, "  <UnstructuredGrid>")?;
-    // The time is kept as field data so a single file still says when it was taken.
+    // The time is kept as field data so a single file still says when it was taken; as text, so
+    // it stays exact (Float64) in binary files too.
     writeln!(w, "    <FieldData>")?;
     writeln!(
         w,
@@ -52,8 +74,20 @@ fn write_vtu_to(w: &mut dyn Write, snap: &Snapshot) -> io::Result<()> {
         snap.time
     )?;
     writeln!(w, "    </FieldData>")?;
-    writeln!(w, r#"    <Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#)?;
+    writeln!(w, r#"    <Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#)
+}
 
+/// The file after the point data.
+pub(super) fn write_tail(w: &mut dyn Write) -> io::Result<()> {
+    writeln!(w, "    </Piece>")?;
+    writeln!(w, "  </UnstructuredGrid>")?;
+    writeln!(w, "</VTKFile>")
+}
+
+/// The ASCII body of [`write_vtu`]; `{}` on f64 prints the shortest string that round-trips.
+fn write_vtu_to(w: &mut dyn Write, snap: &Snapshot) -> io::Result<()> {
+    let n = snap.len();
+    write_head(w, snap, None)?;
     writeln!(w, "      <Points>")?;
     open_array(w, "Float64", "Points", 3)?;
     for p in &snap.position {
@@ -97,10 +131,7 @@ fn write_vtu_to(w: &mut dyn Write, snap: &Snapshot) -> io::Result<()> {
     write_lines(w, snap.free_surface.iter().map(|&f| u8::from(f)))?;
     close_array(w)?;
     writeln!(w, "      </PointData>")?;
-
-    writeln!(w, "    </Piece>")?;
-    writeln!(w, "  </UnstructuredGrid>")?;
-    writeln!(w, "</VTKFile>")
+    write_tail(w)
 }
 
 /// Opens an ASCII `DataArray` element.
@@ -199,7 +230,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.vtu");
         let snap = sample();
-        write_vtu(&path, &snap).unwrap();
+        write_vtu(&path, &snap, VtkFormat::Ascii).unwrap();
         let xml = std::fs::read_to_string(&path).unwrap();
 
         assert!(xml.contains(r#"NumberOfPoints="3" NumberOfCells="3""#));
@@ -225,7 +256,7 @@ mod tests {
     fn empty_snapshot_is_valid() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("e.vtu");
-        write_vtu(&path, &Snapshot::default()).unwrap();
+        write_vtu(&path, &Snapshot::default(), VtkFormat::Ascii).unwrap();
         let xml = std::fs::read_to_string(&path).unwrap();
         assert!(xml.contains(r#"NumberOfPoints="0" NumberOfCells="0""#));
     }
@@ -236,7 +267,7 @@ mod tests {
         let path = dir.path().join("bad.vtu");
         let mut snap = sample();
         snap.pressure.pop();
-        let err = write_vtu(&path, &snap).unwrap_err();
+        let err = write_vtu(&path, &snap, VtkFormat::Binary).unwrap_err();
         assert_eq!(err.kind(), io::ErrorKind::InvalidInput);
         assert!(!path.exists());
     }

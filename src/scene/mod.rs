@@ -316,6 +316,9 @@ pub struct Scene {
     /// Write a CSV row every this many steps.
     #[serde(default = "defaults::output_every")]
     pub output_every: u32,
+    /// Encoding of the `.vtu` snapshots \[Binary\].
+    #[serde(default)]
+    pub vtk_format: crate::output::vtk::VtkFormat,
     /// The tank.
     pub tank: Tank,
     /// The water column.

@@ -310,7 +310,7 @@ impl<'a> Stepper<'a> {
     ) -> RunError {
         self.bar.abandon();
         let path = self.opts.out.join("interrupted.vtu");
-        let written = vtk::write_vtu(&path, &self.sim.snapshot())
+        let written = vtk::write_vtu(&path, &self.sim.snapshot(), self.scene.vtk_format)
             .map_err(RunError::from)
             .and_then(|_| out.finish(reference))
             .and_then(|_| write_gauges(&self.sim, &self.opts.out));
@@ -343,8 +343,9 @@ impl<'a> Stepper<'a> {
         let path = self.opts.out.join("failure.vtu");
         let good = sim.snapshot();
         let last_good = self.opts.out.join("last_good.vtu");
-        let written = vtk::write_vtu(&path, &failed)
-            .and_then(|_| vtk::write_vtu(&last_good, &good))
+        let format = self.scene.vtk_format;
+        let written = vtk::write_vtu(&path, &failed, format)
+            .and_then(|_| vtk::write_vtu(&last_good, &good, format))
             .map_err(RunError::from)
             .and_then(|_| out.finish(reference))
             .and_then(|_| write_gauges(sim, &self.opts.out));

@@ -89,7 +89,7 @@ impl<'a> Outputs<'a> {
             format!("particles_t{:09.6}s", snap.time)
         };
         let vtu = format!("{stem}.vtu");
-        vtk::write_vtu(&self.dir.join(&vtu), snap)?;
+        vtk::write_vtu(&self.dir.join(&vtu), snap, scene.vtk_format)?;
         self.series.push((snap.time, vtu.clone()));
         self.files.push(self.dir.join(&vtu));
         let pvd = self.dir.join("particles.pvd");
