@@ -56,6 +56,19 @@ fn a_short_run_writes_snapshots_csv_and_figures() {
         .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+    // Snapshots are binary unless the scene asks for ASCII.
+    let vtu = std::fs::read_to_string(out.join("particles_tn00.200.vtu")).unwrap();
+    assert!(vtu.contains(r#"compressor="vtkZLibDataCompressor""#));
+    assert_eq!(
+        vtu.matches(r#"format="binary""#).count(),
+        9,
+        "binary arrays"
+    );
+    assert_eq!(
+        vtu.matches(r#"format="ascii""#).count(),
+        1,
+        "only the time as text"
+    );
 
     // A second run into the same folder refuses to overwrite, with exit code 2.
     let again = sph()
@@ -71,6 +84,32 @@ fn a_short_run_writes_snapshots_csv_and_figures() {
         .unwrap();
     assert_eq!(again.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+}
+
+#[test]
+fn vtk_format_ascii_writes_text_snapshots() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let status = sph()
+        .args([&scene(), "--quiet", "--out", out.to_str().unwrap()])
+        .args(["--set", "end=Tn(0.05)", "--set", "snapshots=[Tn(0.05)]"])
+        .args(["--set", "vtk_format=Ascii"])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let name = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .find(|n| n.starts_with("particles_") && n.ends_with(".vtu"))
+        .expect("a snapshot");
+    let vtu = std::fs::read_to_string(out.join(name)).unwrap();
+    assert!(!vtu.contains("compressor="));
+    assert_eq!(
+        vtu.matches(r#"format="ascii""#).count(),
+        10,
+        "every array as text"
+    );
 }
 
 #[test]

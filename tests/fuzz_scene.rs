@@ -213,6 +213,7 @@ const FIELDS: &[&str] = &[
     "end",
     "snapshots",
     "output_every",
+    "vtk_format",
     "tank",
     "column",
     "boundary",
@@ -230,6 +231,8 @@ const FIELDS: &[&str] = &[
 ];
 const IDENTS: &[&str] = &[
     "Scene",
+    "Binary",
+    "Ascii",
     "Tn",
     "Seconds",
     "FromDepth",

@@ -252,12 +252,15 @@ fn one_million_particles_write_quickly_and_small() {
     let mut snap = Snapshot::default();
     for i in 0..n {
         let (x, y) = ((i % 1000) as f64 * 1e-3, (i / 1000) as f64 * 1e-3);
-        snap.position.push(DVec2::new(x + 1e-5 * (7.0 * y).sin(), y));
+        snap.position
+            .push(DVec2::new(x + 1e-5 * (7.0 * y).sin(), y));
         snap.velocity
             .push(DVec2::new((3.0 * x).sin() * y, (2.0 * y).cos() * 0.1));
-        snap.density.push(1000.0 + 0.5 * (1.0 - y) + 1e-3 * (x * 40.0).sin());
+        snap.density
+            .push(1000.0 + 0.5 * (1.0 - y) + 1e-3 * (x * 40.0).sin());
         snap.pressure.push(9810.0 * (1.0 - y) + (x * 17.0).cos());
-        snap.kind.push(if i % 97 == 0 { Kind::Wall } else { Kind::Fluid });
+        snap.kind
+            .push(if i % 97 == 0 { Kind::Wall } else { Kind::Fluid });
         snap.free_surface.push(y > 0.995);
     }
     let dir = tempfile::tempdir().unwrap();
