@@ -177,6 +177,12 @@ fn vtkio_reads_a_short_dam_break_run() {
     for format in FORMATS {
         assert_round_trip(&snap, format);
     }
+    // The binary default's size budget (issue 12): 40 B per particle; 18 when this was written.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("snap.vtu");
+    write_vtu(&path, &snap, VtkFormat::default()).unwrap();
+    let per_particle = std::fs::metadata(&path).unwrap().len() as f64 / snap.len() as f64;
+    assert!(per_particle <= 40.0, "{per_particle:.1} B per particle");
 }
 
 #[test]

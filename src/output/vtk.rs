@@ -16,10 +16,10 @@ pub(super) const VTK_VERTEX: u8 = 1;
 /// How `.vtu` snapshots are encoded: the scene's `vtk_format`.
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum VtkFormat {
-    /// zlib-compressed base64, Float32 fields and UInt8 flags: about 30 B per particle.
+    /// zlib-compressed base64, Float32 fields and UInt8 flags: about 20 B per particle.
     #[default]
     Binary,
-    /// Text, Float64 fields exact to the last bit: about 150 B per particle.
+    /// Text, Float64 fields exact to the last bit: about 70 to 130 B per particle.
     Ascii,
 }
 
