@@ -419,6 +419,3 @@ impl SolverArrays {
 /// Below this many particles a loop runs on one thread: waking the pool costs more than it saves.
 pub const PAR_MIN_LEN: usize = 2048;
 
-/// The pair pass does ~10² flops per neighbour, so a few hundred particles already outweigh the
-/// pool's wake-up: the paper's 1545-particle run splits it over two threads.
-pub const PAIR_PAR_MIN_LEN: usize = 384;

@@ -21,7 +21,7 @@ use crate::ecs::resources::SimParams;
 use crate::numerics::diffusion::NoDiffusion;
 use crate::numerics::kernels::Kernel;
 use crate::numerics::pair_term::{Pair, PairTerm};
-use crate::numerics::solver_arrays::{PAIR_PAR_MIN_LEN, SolverArrays};
+use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 use crate::systems::density::{continuity_rate, fill_volumes};
 use crate::systems::momentum::{fill_pressure_factors, no_slip_ready};
 
@@ -110,7 +110,7 @@ fn rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
     drho.par_iter_mut()
         .zip(acc.par_iter_mut())
         .enumerate()
-        .with_min_len(PAIR_PAR_MIN_LEN)
+        .with_min_len(PAR_MIN_LEN)
         .for_each(|(i, (d, u))| {
             (*d, *u) = match a.kind[i] {
                 Kind::Fluid => fluid_rates::<K, T, NO_SLIP>(a, &kernel, terms, params.gravity, i),
