@@ -36,6 +36,21 @@ const BASE: &str = r#"Scene(
     column: (width: 0.04, height: 0.04),
 )"#;
 
+/// The settings of [`TinyWorld::periodic_box_scene`] on top of the tiny scene.
+const PERIODIC_BOX: [&str; 11] = [
+    "gravity=0.0",
+    "sound_speed=Fixed(10.0)",
+    "boundary=NoWalls",
+    "free_surface=Off",
+    "periodic=(x: true, y: true)",
+    "tank=(length: 0.2, height: 0.2)",
+    "column=(width: 0.2, height: 0.2)",
+    "h_ratio=1.3",
+    "kernel=WendlandC2",
+    "viscosity=0.0",
+    "time_step=2e-4",
+];
+
 /// A world for tests, with the resources and schedules of a scene.
 pub struct TinyWorld {
     /// The world.
@@ -46,7 +61,18 @@ impl TinyWorld {
     /// A checked scene: a 0.04 m column in a 0.1 m tank at l0 = 0.01 m, changed by `sets`
     /// written as on the command line (`"viscosity=0.0"`, `"end=Tn(0.5)"`).
     pub fn scene(sets: &[&str]) -> Scene {
-        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Self::scene_from(&[], sets)
+    }
+
+    /// A checked scene: a 0.2 m doubly periodic box filled with a 20 × 20 lattice at rest, no
+    /// gravity, no walls, Wendland C2 at h = 1.3 l0, C = 10 m/s, inviscid, then `sets`.
+    pub fn periodic_box_scene(sets: &[&str]) -> Scene {
+        Self::scene_from(&PERIODIC_BOX, sets)
+    }
+
+    /// [`TinyWorld::scene`] with `base` applied before `sets`.
+    fn scene_from(base: &[&str], sets: &[&str]) -> Scene {
+        let sets: Vec<String> = base.iter().chain(sets).map(|s| s.to_string()).collect();
         scene::parse(BASE, Path::new("tiny.ron"), &sets)
             .unwrap_or_else(|e| panic!("bad test scene: {e}"))
     }

@@ -18,19 +18,7 @@ fn load(scene: &str, sets: &[&str]) -> sph_ecs::scene::Scene {
 
 #[test]
 fn a_uniform_stream_through_a_periodic_box_stays_exactly_uniform() {
-    let s = TinyWorld::scene(&[
-        "gravity=0.0",
-        "sound_speed=Fixed(10.0)",
-        "boundary=NoWalls",
-        "free_surface=Off",
-        "periodic=(x: true, y: true)",
-        "tank=(length: 0.2, height: 0.2)",
-        "column=(width: 0.2, height: 0.2)",
-        "h_ratio=1.3",
-        "kernel=WendlandC2",
-        "viscosity=0.0",
-        "time_step=2e-4",
-    ]);
+    let s = TinyWorld::periodic_box_scene(&[]);
     let mut sim = TinyWorld::from_scene(&s).into_simulation();
     let u = DVec2::new(1.0, 0.3);
     for mut v in sim.world.query::<&mut Velocity>().iter_mut(&mut sim.world) {

@@ -42,19 +42,7 @@ fn tag_all(sim: &mut Simulation) -> Vec<(Entity, f64)> {
 /// appended to and re-sorted after that, so the column must be gathered after the images.
 #[test]
 fn a_user_column_survives_steps_with_periodic_images() {
-    let s = TinyWorld::scene(&[
-        "gravity=0.0",
-        "sound_speed=Fixed(10.0)",
-        "boundary=NoWalls",
-        "free_surface=Off",
-        "periodic=(x: true, y: true)",
-        "tank=(length: 0.2, height: 0.2)",
-        "column=(width: 0.2, height: 0.2)",
-        "h_ratio=1.3",
-        "kernel=WendlandC2",
-        "viscosity=0.0",
-        "time_step=2e-4",
-    ]);
+    let s = TinyWorld::periodic_box_scene(&[]);
     let app = SphApp::new().add_particle_state::<Tag>();
     let mut sim = Simulation::from_app(&app, &s).unwrap();
     let tags = tag_all(&mut sim);

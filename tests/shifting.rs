@@ -11,22 +11,9 @@ use sph_ecs::testing::TinyWorld;
 
 /// A 0.2 m doubly periodic box filled with a 20 × 20 lattice at rest, shifting on.
 fn periodic_world(extra: &[&str]) -> TinyWorld {
-    let mut sets = vec![
-        "gravity=0.0",
-        "sound_speed=Fixed(10.0)",
-        "boundary=NoWalls",
-        "free_surface=Off",
-        "periodic=(x: true, y: true)",
-        "tank=(length: 0.2, height: 0.2)",
-        "column=(width: 0.2, height: 0.2)",
-        "h_ratio=1.3",
-        "kernel=WendlandC2",
-        "viscosity=0.0",
-        "time_step=2e-4",
-        "shifting=DeltaPlus((coefficient: Some(0.5)))",
-    ];
+    let mut sets = vec!["shifting=DeltaPlus((coefficient: Some(0.5)))"];
     sets.extend_from_slice(extra);
-    TinyWorld::from_scene(&TinyWorld::scene(&sets))
+    TinyWorld::from_scene(&TinyWorld::periodic_box_scene(&sets))
 }
 
 /// A 12 × 8 block (l0 = 5 mm) in a tank with ghost-row walls (on its floor against its left

@@ -62,6 +62,10 @@ struct Args {
     /// rows) or `modern` (scenes/dambreak_modern.ron: Wendland C2, dynamic walls).
     #[arg(long, default_value = "bench", value_parser = ["bench", "modern"])]
     physics: String,
+    /// Copy the arrays back into the components every step, as `Simulation::step` does by
+    /// default; without it the child runs like `sph-ecs` (components written for outputs only).
+    #[arg(long)]
+    eager: bool,
     /// Internal: run one measurement (fluid per side, threads) and print its CSV row.
     #[arg(long, num_args = 2, hide = true)]
     child: Option<Vec<usize>>,
@@ -136,6 +140,7 @@ fn child(per_side: u32, threads: usize, args: &Args) -> Result<()> {
     pool.install(|| -> Result<()> {
         let mut sim = Simulation::new(&bench_scene(&args.physics, per_side));
         sim.world.resource_mut::<SolverArrays>().mode = mode;
+        sim.set_lazy_components(!args.eager);
         let rss_built = peak_rss_bytes().unwrap_or(0);
         for _ in 0..warmup {
             sim.step().map_err(|f| anyhow::anyhow!("{f}"))?;
@@ -197,6 +202,7 @@ fn measure(
         .args(["--warmup", &args.warmup.to_string()])
         .args(["--neighbours", &args.neighbours])
         .args(["--physics", &args.physics])
+        .args(args.eager.then_some("--eager"))
         .output()?;
     if !out.status.success() {
         bail!(
@@ -244,6 +250,7 @@ fn stages(args: &Args) -> Result<()> {
         pool.install(|| -> Result<()> {
             let mut sim = Simulation::new(&scene);
             sim.world.resource_mut::<SolverArrays>().mode = mode;
+            sim.set_lazy_components(!args.eager);
             for _ in 0..args.warmup {
                 sim.step().map_err(|f| anyhow::anyhow!("{f}"))?;
             }

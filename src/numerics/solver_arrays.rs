@@ -418,4 +418,3 @@ impl SolverArrays {
 
 /// Below this many particles a loop runs on one thread: waking the pool costs more than it saves.
 pub const PAR_MIN_LEN: usize = 2048;
-

@@ -33,20 +33,35 @@ pub fn symplectic_stage(a: &mut SolverArrays, dt: f64, rho0: f64, stage: Stage) 
     let (kind, acc, drho) = (&kind[..], &acc[..], &drho[..]);
     match stage {
         Stage::Predictor => {
-            pos0.clone_from(pos);
-            vel0.clone_from(vel);
-            rho_start.clone_from(rho);
+            // The start-of-step copies are taken in the same parallel pass, not by a serial
+            // memcpy before it (it did not scale with threads).
+            let n = pos.len();
+            pos0.resize(n, glam::DVec2::ZERO);
+            vel0.resize(n, glam::DVec2::ZERO);
+            rho_start.resize(n, 0.0);
             let h = 0.5 * dt;
-            let (pos0, vel0, rho_start) = (&pos0[..], &vel0[..], &rho_start[..]);
-            for_each_state(pos, vel, rho, |i, x, u, r| match kind[i] {
-                Kind::Fluid => {
-                    *u = vel0[i] + acc[i] * h;
-                    *x = pos0[i] + vel0[i] * h;
-                    *r = rho_start[i] + drho[i] * h;
-                }
-                Kind::Wall => *r = (rho_start[i] + drho[i] * h).max(rho0),
-                Kind::Ghost => {}
-            });
+            let starts = pos0
+                .par_iter_mut()
+                .zip(vel0.par_iter_mut())
+                .zip(rho_start.par_iter_mut());
+            pos.par_iter_mut()
+                .zip(vel.par_iter_mut())
+                .zip(rho.par_iter_mut())
+                .zip(starts)
+                .enumerate()
+                .with_min_len(PAR_MIN_LEN)
+                .for_each(|(i, (((x, u), r), ((x0, u0), r0)))| {
+                    (*x0, *u0, *r0) = (*x, *u, *r);
+                    match kind[i] {
+                        Kind::Fluid => {
+                            *u = *u0 + acc[i] * h;
+                            *x = *x0 + *u0 * h;
+                            *r = *r0 + drho[i] * h;
+                        }
+                        Kind::Wall => *r = (*r0 + drho[i] * h).max(rho0),
+                        Kind::Ghost => {}
+                    }
+                });
         }
         Stage::Corrector => {
             let (pos0, vel0, rho_start) = (&pos0[..], &vel0[..], &rho_start[..]);

@@ -68,7 +68,8 @@ pub fn rebuild_neighbours(
     let scratch = &mut *scratch;
     let a = &mut *arrays;
     let counts_match = scratch.rank.len() == a.len() && q.iter().len() == a.len();
-    let same = if sync.is_some_and(|s| s.behind) {
+    let behind = sync.is_some_and(|s| s.behind);
+    let same = if behind {
         // A lazy run: the arrays hold the state and the components are older, so nothing is
         // read from them; `ghost_src` is kept from the last gather.
         if !counts_match {
@@ -100,6 +101,8 @@ pub fn rebuild_neighbours(
             let rank = scratch.rank.iter().map(|&r| new_slot[r as usize]).collect();
             scratch.set_rank(rank);
         }
+        // Nothing read from the components and no re-sort: the ghost pairs are last step's.
+        Ok(false) if behind => return,
         Ok(false) => {}
     }
     a.ghosts.clear();
