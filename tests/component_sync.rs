@@ -117,3 +117,23 @@ fn a_user_system_keeps_the_writeback_in_every_step_and_the_plan_says_why() {
     let (component, array) = first_fluid(&mut sim);
     assert_eq!(component, array);
 }
+
+/// A plugin with a built-in's name but its own system.
+struct MyGauges;
+
+impl SphPlugin for MyGauges {
+    fn name(&self) -> &'static str {
+        "gauges"
+    }
+    fn build(&self, world: &mut World) {
+        world.init_resource::<Steps>();
+        add_system(world, StepSystems::Last, count, RunWhen::Always, "");
+    }
+}
+
+#[test]
+fn a_replacement_under_a_built_in_name_is_not_taken_for_array_level() {
+    let app = SphApp::new().replace_plugin("gauges", MyGauges);
+    let mut sim = Simulation::from_app(&app, &paper_scene()).unwrap();
+    assert!(!sim.set_lazy_components(true), "{}", sim.plan());
+}

@@ -195,10 +195,10 @@ impl<Ks: KernelList, X: PairTerm> KernelVisitor for Build<'_, Ks, X> {
         create_schedules(&mut world);
         let user = self.app.plugins.iter().map(|p| p.as_ref());
         for p in group.plugins.iter().map(|p| p.as_ref()).chain(user) {
-            world.insert_resource(BuildingPlugin(p.name()));
+            world.insert_resource(BuildingPlugin(p.name(), p.array_level()));
             p.build(&mut world);
         }
-        world.insert_resource(BuildingPlugin("particle state"));
+        world.insert_resource(BuildingPlugin("particle state", false));
         self.app.state.install(&mut world);
         world.remove_resource::<BuildingPlugin>();
         Ok(world)

@@ -105,6 +105,8 @@ pub struct PlanEntry {
     pub when: RunWhen,
     /// The plugin that registered it.
     pub plugin: &'static str,
+    /// Its plugin declared that it touches no particle component (SphPlugin::array_level).
+    pub array_level: bool,
     /// Its [`Registered`](crate::ecs::sets::Registered) set.
     pub id: u32,
 }
@@ -117,31 +119,15 @@ pub struct Plan {
     pub entries: Vec<PlanEntry>,
 }
 
-/// The built-in plugins whose systems touch only the solver arrays and resources, never a
-/// particle component (the gather and the writeback are the bridge).
-const ARRAY_LEVEL_PLUGINS: [&str; 12] = [
-    "neighbours",
-    "density",
-    "ghosts",
-    "free surface",
-    "momentum",
-    "kernel correction",
-    "integrator",
-    "health",
-    "writeback",
-    "obstacles",
-    "gauges",
-    "shifting",
-];
-
 impl Plan {
-    /// The systems that may read or write particle components during a step: every system of a
-    /// plugin other than the array-level built-ins (so every user system), and the periodic
-    /// box's wrap of the positions. While there is one, components are written back every step.
+    /// The systems that may read or write particle components during a step: those of every
+    /// plugin that does not declare itself array-level (`SphPlugin::array_level`): every user
+    /// system unless its plugin says so, the periodic box's and the particle-state columns'.
+    /// While there is one, components are written back every step.
     pub fn component_level_systems(&self) -> Vec<&str> {
         self.entries
             .iter()
-            .filter(|e| !ARRAY_LEVEL_PLUGINS.contains(&e.plugin))
+            .filter(|e| !e.array_level)
             .map(|e| e.system.as_str())
             .collect()
     }

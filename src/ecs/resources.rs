@@ -268,7 +268,9 @@ impl SetupInfo {
 /// the step's state. The `sph-ecs` driver turns `lazy` on when no system in the schedule reads
 /// or writes particle components ([`crate::ecs::plan::Plan::component_level_systems`]): the
 /// arrays then carry the state from step to step, and the components are written only for an
-/// output, a checkpoint or a dropped particle ([`crate::app::simulation::Simulation::sync_components`]).
+/// output, a checkpoint or a dropped particle (`Simulation::sync_components`). Code that edits,
+/// spawns or despawns particles between lazy steps must sync first: the gather does not read
+/// components while they are behind (it stops the run only when the particle count changed).
 #[derive(Resource, Clone, Copy, Debug, Default)]
 pub struct ComponentSync {
     /// Skip the per-step writeback and gather.

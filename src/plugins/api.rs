@@ -53,6 +53,12 @@ use crate::ecs::sets::{Registered, Slot, SphStage, SphStep};
 pub trait SphPlugin: Send + Sync {
     /// Name shown in the plan and used to leave the plugin out or replace it.
     fn name(&self) -> &'static str;
+    /// True when none of the plugin's systems reads or writes particle components during a step
+    /// (they work on the solver arrays and resources). The default, false, keeps the writeback
+    /// and the gather in every step while the plugin is in the schedule.
+    fn array_level(&self) -> bool {
+        false
+    }
     /// Adds the plugin's systems (with [`add_system`]), resources and particle state.
     fn build(&self, world: &mut World);
 }
@@ -70,7 +76,8 @@ pub enum Placement {
 
 /// The plugin whose `build` is running, for the plan's `[plugin]` column.
 #[derive(Resource, Clone, Copy, Debug)]
-pub struct BuildingPlugin(pub &'static str);
+/// (its name, whether it declared itself array-level).
+pub struct BuildingPlugin(pub &'static str, pub bool);
 
 /// Adds one system at the end of its set, with its run condition and its plan entry.
 pub fn add_system<M>(
@@ -95,9 +102,9 @@ pub fn add_system_at<M>(
     let slot = slot.into();
     let system = IntoSystem::into_system(system);
     let name = short_name(&system.name().to_string());
-    let plugin = world
+    let (plugin, array_level) = world
         .get_resource::<BuildingPlugin>()
-        .map_or("user", |b| b.0);
+        .map_or(("user", false), |b| (b.0, b.1));
     world.init_resource::<Plan>();
     let (id, before, after) = {
         let mut plan = world.resource_mut::<Plan>();
@@ -123,6 +130,7 @@ pub fn add_system_at<M>(
             note: note.into(),
             when,
             plugin,
+            array_level,
             id,
         };
         let index = in_slot.get(at).copied().unwrap_or(plan.entries.len());

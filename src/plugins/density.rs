@@ -14,6 +14,9 @@ impl SphPlugin for DensityPlugin {
     fn name(&self) -> &'static str {
         "density"
     }
+    fn array_level(&self) -> bool {
+        true
+    }
     fn build(&self, world: &mut World) {
         let note = "Tait EOS, eq. 12; dρ/dt is summed in the Momentum set";
         add_system(

@@ -14,6 +14,9 @@ impl SphPlugin for FreeSurfacePlugin {
     fn name(&self) -> &'static str {
         "free surface"
     }
+    fn array_level(&self) -> bool {
+        true
+    }
     fn build(&self, world: &mut World) {
         add_system(
             world,

@@ -14,6 +14,9 @@ impl SphPlugin for GaugesPlugin {
     fn name(&self) -> &'static str {
         "gauges"
     }
+    fn array_level(&self) -> bool {
+        true
+    }
     fn build(&self, world: &mut World) {
         if !world.contains_resource::<GaugeLog>() {
             return;

@@ -22,6 +22,9 @@ impl<K: Kernel> SphPlugin for GhostsPlugin<K> {
     fn name(&self) -> &'static str {
         "ghosts"
     }
+    fn array_level(&self) -> bool {
+        true
+    }
     fn build(&self, world: &mut World) {
         let set = StageSystems::Ghosts;
         let note = "ghosts copy density and pressure from their wall particle";

@@ -14,6 +14,9 @@ impl SphPlugin for HealthPlugin {
     fn name(&self) -> &'static str {
         "health"
     }
+    fn array_level(&self) -> bool {
+        true
+    }
     fn build(&self, world: &mut World) {
         let note = "the scene's health limits";
         add_system(

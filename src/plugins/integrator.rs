@@ -15,6 +15,9 @@ impl SphPlugin for IntegratorPlugin {
     fn name(&self) -> &'static str {
         "integrator"
     }
+    fn array_level(&self) -> bool {
+        true
+    }
     fn build(&self, world: &mut World) {
         let set = StageSystems::Integrate;
         match *world.resource::<Integrator>() {

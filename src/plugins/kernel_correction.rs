@@ -23,6 +23,9 @@ impl<K: Kernel> SphPlugin for KernelCorrectionPlugin<K> {
     fn name(&self) -> &'static str {
         "kernel correction"
     }
+    fn array_level(&self) -> bool {
+        true
+    }
     fn build(&self, world: &mut World) {
         add_system_at(
             world,

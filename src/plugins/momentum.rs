@@ -73,6 +73,9 @@ impl<K: Kernel, X: PairTerm> SphPlugin for MomentumPlugin<K, X> {
     fn name(&self) -> &'static str {
         "momentum"
     }
+    fn array_level(&self) -> bool {
+        true
+    }
     fn build(&self, world: &mut World) {
         let params = world.resource::<SimParams>().clone();
         let p = &params;

@@ -14,6 +14,9 @@ impl SphPlugin for NeighboursPlugin {
     fn name(&self) -> &'static str {
         "neighbours"
     }
+    fn array_level(&self) -> bool {
+        true
+    }
     fn build(&self, world: &mut World) {
         let set = StepSystems::Neighbours;
         let note = "gather into cell-sorted arrays, cells of the kernel support";

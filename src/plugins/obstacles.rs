@@ -14,6 +14,9 @@ impl SphPlugin for ObstaclesPlugin {
     fn name(&self) -> &'static str {
         "obstacles"
     }
+    fn array_level(&self) -> bool {
+        true
+    }
     fn build(&self, world: &mut World) {
         if !world.contains_resource::<ObstacleSet>() {
             return;

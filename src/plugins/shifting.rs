@@ -30,6 +30,9 @@ impl<K: Kernel> SphPlugin for ShiftingPlugin<K> {
     fn name(&self) -> &'static str {
         "shifting"
     }
+    fn array_level(&self) -> bool {
+        true
+    }
     fn build(&self, world: &mut World) {
         let choice = world
             .get_resource::<RegularisationChoice>()

@@ -15,6 +15,9 @@ impl SphPlugin for WritebackPlugin {
     fn name(&self) -> &'static str {
         "writeback"
     }
+    fn array_level(&self) -> bool {
+        true
+    }
     fn build(&self, world: &mut World) {
         add_system(
             world,

@@ -128,9 +128,9 @@ pub fn failing_particles(
 /// Checks every particle after the step: finite values, density band, domain, speed, spacing.
 ///
 /// On a failure with `Stop` (or past the `Drop` limit) the components keep the last good state
-/// (under [`ComponentSync::lazy`], the state of their last sync):
-/// the slot map is cleared so the writeback that follows copies nothing, and the clock goes back
-/// one step. With `Drop`, failing fluid particles are despawned and the step is kept.
+/// (under [`ComponentSync::lazy`], the state of their last sync): the slot map is cleared so the
+/// writeback that follows copies nothing, and the clock goes back to that state. With `Drop`,
+/// failing fluid particles are despawned and the step is kept.
 pub fn check_health(
     mut arrays: ResMut<SolverArrays>,
     params: Res<SimParams>,

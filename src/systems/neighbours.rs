@@ -3,7 +3,8 @@
 //! While the set of particles and their storage order are unchanged, every component is copied
 //! straight into the slot it had last step (no scratch rows, no sort); the arrays are re-sorted
 //! and the neighbour lists rebuilt only when a particle has moved more than half the skin
-//! (see [`SolverArrays::refresh_neighbours`]) or particles were spawned or despawned.
+//! (see [`SolverArrays::refresh_neighbours`]) or particles were spawned or despawned. Under the
+//! lazy writeback ([`ComponentSync`]) nothing is copied: the arrays already hold the state.
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -22,7 +23,8 @@ pub struct GatherScratch {
     rank: Vec<u32>,
     /// The inverse: query position of the particle in each slot.
     src: Vec<u32>,
-    /// (storage position of a ghost, its wall entity), rebuilt each step.
+    /// (storage position of a ghost, its wall entity), rebuilt by each gather that reads the
+    /// components (kept while they are behind the arrays).
     ghost_src: Vec<(u32, Entity)>,
 }
 
@@ -55,8 +57,8 @@ pub type GatherQuery<'w, 's> = Query<
     ),
 >;
 
-/// Copies every particle into [`SolverArrays`] and refreshes the neighbour structure for the
-/// kernel support 2h.
+/// Copies every particle into [`SolverArrays`] (unless the components are behind the arrays:
+/// [`ComponentSync`]) and refreshes the neighbour structure for the kernel support 2h.
 pub fn rebuild_neighbours(
     mut arrays: ResMut<SolverArrays>,
     mut scratch: ResMut<GatherScratch>,

@@ -28,9 +28,13 @@ pub type WritebackQuery<'w, 's> = Query<
 pub fn writeback(
     arrays: Res<SolverArrays>,
     health: Res<Health>,
-    mut sync: ResMut<ComponentSync>,
+    sync: Option<ResMut<ComponentSync>>,
     q: WritebackQuery,
 ) {
+    // A world built by hand may have no sync resource: it then writes back every step.
+    let Some(mut sync) = sync else {
+        return write_components(&arrays, q);
+    };
     if sync.lazy && health.dropped_last_step.is_empty() {
         sync.behind = true;
         return;
@@ -42,11 +46,13 @@ pub fn writeback(
 /// The writeback whatever the sync mode: for outputs and checkpoints of a lazy run.
 pub fn force_writeback(
     arrays: Res<SolverArrays>,
-    mut sync: ResMut<ComponentSync>,
+    sync: Option<ResMut<ComponentSync>>,
     q: WritebackQuery,
 ) {
     write_components(&arrays, q);
-    sync.behind = false;
+    if let Some(mut sync) = sync {
+        sync.behind = false;
+    }
 }
 
 /// Copies the integrated state of every particle back to its components, table by table and in
