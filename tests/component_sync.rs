@@ -86,8 +86,8 @@ fn despawning_behind_the_arrays_is_a_clear_failure_not_a_silent_mixup() {
     assert!(sim.world.resource::<Health>().failure.is_some());
 }
 
-/// A user plugin with a system of its own in the step.
-struct Counter;
+/// A user plugin, under the name given, with a system of its own in the step.
+struct Counting(&'static str);
 
 #[derive(Resource, Default)]
 struct Steps(u32);
@@ -96,9 +96,9 @@ fn count(mut s: ResMut<Steps>) {
     s.0 += 1;
 }
 
-impl SphPlugin for Counter {
+impl SphPlugin for Counting {
     fn name(&self) -> &'static str {
-        "counter"
+        self.0
     }
     fn build(&self, world: &mut World) {
         world.init_resource::<Steps>();
@@ -108,7 +108,7 @@ impl SphPlugin for Counter {
 
 #[test]
 fn a_user_system_keeps_the_writeback_in_every_step_and_the_plan_says_why() {
-    let app = SphApp::new().add_plugins(Counter);
+    let app = SphApp::new().add_plugins(Counting("counter"));
     let mut sim = Simulation::from_app(&app, &paper_scene()).unwrap();
     assert!(!sim.set_lazy_components(true));
     let plan = sim.plan();
@@ -118,22 +118,9 @@ fn a_user_system_keeps_the_writeback_in_every_step_and_the_plan_says_why() {
     assert_eq!(component, array);
 }
 
-/// A plugin with a built-in's name but its own system.
-struct MyGauges;
-
-impl SphPlugin for MyGauges {
-    fn name(&self) -> &'static str {
-        "gauges"
-    }
-    fn build(&self, world: &mut World) {
-        world.init_resource::<Steps>();
-        add_system(world, StepSystems::Last, count, RunWhen::Always, "");
-    }
-}
-
 #[test]
 fn a_replacement_under_a_built_in_name_is_not_taken_for_array_level() {
-    let app = SphApp::new().replace_plugin("gauges", MyGauges);
+    let app = SphApp::new().replace_plugin("gauges", Counting("gauges"));
     let mut sim = Simulation::from_app(&app, &paper_scene()).unwrap();
     assert!(!sim.set_lazy_components(true), "{}", sim.plan());
 }
