@@ -132,13 +132,24 @@ impl Simulation {
     }
 
     /// Copies the components into a snapshot (fluid first, then walls, then ghosts), after
-    /// [`Simulation::sync_components`].
+    /// [`Simulation::sync_components`]. After a failure in a lazy run the components hold the
+    /// state of their last sync, and the snapshot carries its time (a failed neighbour search
+    /// does not roll the clock back).
     pub fn snapshot(&mut self) -> Snapshot {
         self.sync_components();
-        let clock = self.clock();
-        let tn = self.params().tn(clock.time);
+        let health = self.world.resource::<Health>();
+        let lazy = self
+            .world
+            .get_resource::<ComponentSync>()
+            .is_some_and(|c| c.lazy);
+        // Eager, the clock is the components' time even after a failure (a stop rolls it back).
+        let time = match (&health.failure, lazy) {
+            (Some(_), true) => health.last_good.time,
+            _ => self.clock().time,
+        };
+        let tn = self.params().tn(time);
         let mut snap = Snapshot {
-            time: clock.time,
+            time,
             tn,
             ..Default::default()
         };

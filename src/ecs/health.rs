@@ -92,6 +92,17 @@ impl std::fmt::Display for Failure {
     }
 }
 
+impl Failure {
+    /// The time of the failed particle state, s, when the failure names one.
+    pub fn time(&self) -> Option<f64> {
+        match self {
+            Failure::Particle { time, .. } => Some(*time),
+            Failure::TooManyDropped { first, .. } => first.time(),
+            _ => None,
+        }
+    }
+}
+
 /// Health state of the run.
 #[derive(Resource, Default, Debug)]
 pub struct Health {

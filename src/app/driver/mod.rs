@@ -337,23 +337,11 @@ impl<'a> Stepper<'a> {
     ) -> RunError {
         self.bar.abandon();
         let sim = &mut self.sim;
-        let failed_time = match &failure {
-            Failure::Particle { time, .. } => *time,
-            Failure::TooManyDropped { first, .. } => match **first {
-                Failure::Particle { time, .. } => time,
-                _ => sim.clock().time,
-            },
-            _ => sim.clock().time,
-        };
+        let failed_time = failure.time().unwrap_or(sim.clock().time);
         let arrays = sim.world.resource::<SolverArrays>();
         let failed = arrays_snapshot(arrays, sim.params(), failed_time);
         let path = self.opts.out.join("failure.vtu");
-        let mut good = sim.snapshot();
-        // The components hold the last good state; a failure that does not roll the clock back
-        // (the neighbour search) must not stamp them with the failed step's time.
-        let last_good = sim.world.resource::<Health>().last_good.time;
-        good.time = last_good;
-        good.tn = sim.params().tn(last_good);
+        let good = sim.snapshot();
         let last_good = self.opts.out.join("last_good.vtu");
         let format = self.scene.vtk_format;
         let written = vtk::write_vtu(&path, &failed, format)
