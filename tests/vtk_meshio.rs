@@ -125,17 +125,8 @@ fn meshio_reads(snap: &Snapshot, format: VtkFormat) -> bool {
         .flat_map(|p| [p.x, p.y])
         .map(|x| stored(x, format))
         .collect();
-    let want: f64 = coords.iter().sum();
-    let scale: f64 = coords
-        .iter()
-        .map(|v| v.abs())
-        .sum::<f64>()
-        .max(f64::MIN_POSITIVE);
-    let got = json_number(&json, "points_sum");
-    assert!(
-        (got - want).abs() <= 1e-12 * scale,
-        "{format:?} points: meshio sum {got}, written {want}"
-    );
+    let label = format!("{format:?} points");
+    assert_sum(&label, &coords, json_number(&json, "points_sum"));
     // Exactly our five point-data arrays.
     assert_eq!(json.matches('[').count(), 5, "{json}");
 
@@ -163,17 +154,22 @@ fn meshio_reads(snap: &Snapshot, format: VtkFormat) -> bool {
     for (name, components, values) in expected {
         let (n, sum) = json_field(&json, name);
         assert_eq!(n, components, "{name} components");
-        let want: f64 = values.iter().sum();
-        // Relative to the sum of magnitudes, so mixed signs cannot defeat the tolerance.
-        let scale: f64 = values
-            .iter()
-            .map(|v| v.abs())
-            .sum::<f64>()
-            .max(f64::MIN_POSITIVE);
-        assert!(
-            (sum - want).abs() <= 1e-12 * scale,
-            "{format:?} {name}: meshio sum {sum}, written {want}"
-        );
+        assert_sum(&format!("{format:?} {name}"), values, sum);
     }
     true
+}
+
+/// The sum meshio read equals the sum of the values written, relative to the sum of their
+/// magnitudes, so mixed signs cannot defeat the tolerance.
+fn assert_sum(label: &str, values: &[f64], got: f64) {
+    let want: f64 = values.iter().sum();
+    let scale: f64 = values
+        .iter()
+        .map(|v| v.abs())
+        .sum::<f64>()
+        .max(f64::MIN_POSITIVE);
+    assert!(
+        (got - want).abs() <= 1e-12 * scale,
+        "{label}: meshio sum {got}, written {want}"
+    );
 }
