@@ -212,6 +212,7 @@ fn disabling_any_builtin_plugin_does_not_panic() {
     let names = [
         "neighbours",
         "density",
+        "summation",
         "ghosts",
         "free surface",
         "momentum",

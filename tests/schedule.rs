@@ -106,6 +106,8 @@ fn plan_says_why_systems_are_skipped() {
             free_surface: false,
             kernel_correction: false,
             shifting: false,
+            transport_velocity: false,
+            summation: false,
             surface_geometry: false,
         }
     );

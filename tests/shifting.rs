@@ -187,7 +187,7 @@ fn a_free_surface_without_detection_is_refused_and_the_plan_names_the_systems() 
         .into_simulation()
         .plan();
     assert!(
-        off.contains("skipped  shift_particles<CubicSpline>: shifting: Off"),
+        off.contains("skipped  shift_particles<CubicSpline>: shifting is not DeltaPlus"),
         "{off}"
     );
 }

@@ -127,7 +127,9 @@ pub fn scene_features(s: &Scene, has_ghosts: bool) -> Features {
         adaptive_dt: matches!(s.time_stepping, crate::scene::TimeStepping::Adaptive(_)),
         no_slip: s.no_slip && s.boundary != Boundary::NoWalls,
         kernel_correction: s.kernel_gradient == KernelGradient::Renormalised,
-        shifting: s.shifting != crate::scene::Shifting::Off,
+        shifting: matches!(s.shifting, crate::scene::Shifting::DeltaPlus(_)),
+        transport_velocity: matches!(s.shifting, crate::scene::Shifting::TransportVelocity(_)),
+        summation: s.density_scheme == crate::scene::DensityScheme::Summation,
         surface_geometry: s.surface_detection != crate::scene::SurfaceDetection::Off,
     }
 }
@@ -271,7 +273,13 @@ fn spawn_fluid(world: &mut World, s: &Scene, eos: &Tait, mass: f64, state: &Star
                     (Density(eos.density(p)), Pressure(p), u)
                 }
             };
-            fluid.push((Kind::Fluid, Position(x), Velocity(u), rho, p, Mass(mass)));
+            // Summed density sees only masses: each carries its share of the start density, so
+            // the summed ρ (and the pressure) starts where the continuity form would.
+            let m = match s.density_scheme {
+                crate::scene::DensityScheme::Continuity => mass,
+                crate::scene::DensityScheme::Summation => mass * rho.0 / s.rho0,
+            };
+            fluid.push((Kind::Fluid, Position(x), Velocity(u), rho, p, Mass(m)));
         }
     }
     let n = fluid.len();

@@ -32,8 +32,12 @@ pub enum RunWhen {
     NoSlip,
     /// The kernel gradient is renormalised.
     KernelCorrection,
-    /// Particle shifting is on.
+    /// δ+-SPH particle shifting is on.
     Shifting,
+    /// The transport-velocity formulation is on.
+    TransportVelocity,
+    /// The density is summed from the positions.
+    Summation,
     /// The geometric free-surface detection is on.
     SurfaceGeometry,
     /// The scene names this optional feature in its `features` list.
@@ -55,6 +59,8 @@ impl RunWhen {
             RunWhen::NoSlip => f.no_slip,
             RunWhen::KernelCorrection => f.kernel_correction,
             RunWhen::Shifting => f.shifting,
+            RunWhen::TransportVelocity => f.transport_velocity,
+            RunWhen::Summation => f.summation,
             RunWhen::SurfaceGeometry => f.surface_geometry,
             RunWhen::Feature(name) => named.has(name),
         }
@@ -75,7 +81,9 @@ impl RunWhen {
             RunWhen::AdaptiveDt => "time_stepping: Fixed",
             RunWhen::NoSlip => "slip walls (no_slip: false)",
             RunWhen::KernelCorrection => "kernel_gradient is not Renormalised",
-            RunWhen::Shifting => "shifting: Off",
+            RunWhen::Shifting => "shifting is not DeltaPlus",
+            RunWhen::TransportVelocity => "shifting is not TransportVelocity",
+            RunWhen::Summation => "density_scheme: Continuity",
             RunWhen::SurfaceGeometry => "surface_detection: Off",
             RunWhen::Feature(_) => "the feature is not in the scene's `features` list",
         }

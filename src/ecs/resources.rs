@@ -151,8 +151,12 @@ pub struct Features {
     pub no_slip: bool,
     /// The pair pass uses the renormalised kernel gradient.
     pub kernel_correction: bool,
-    /// Particle shifting is on.
+    /// δ+-SPH particle shifting is on.
     pub shifting: bool,
+    /// The transport-velocity formulation is on.
+    pub transport_velocity: bool,
+    /// The density is summed from the positions instead of integrated.
+    pub summation: bool,
     /// The geometric free-surface detection is on.
     pub surface_geometry: bool,
 }

@@ -14,5 +14,6 @@ pub mod riemann;
 pub mod shifting;
 pub mod solver_arrays;
 pub mod surface_geometry;
+pub mod transport;
 pub mod viscosity;
 pub mod wall_viscosity;

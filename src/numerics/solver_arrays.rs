@@ -97,6 +97,9 @@ pub struct SolverArrays {
     /// Kernel-gradient correction matrix L of each particle (identity off the fluid), filled
     /// by the kernel-correction system before the pair pass; empty when the scene does not ask.
     pub kgc: Vec<DMat2>,
+    /// δu = ũ − u of the transport-velocity formulation, m/s, filled once per step by its pass
+    /// (zero off the fluid); empty when the scene does not use it.
+    pub transport: Vec<DVec2>,
     /// Start-of-step position, kept by the integrator.
     pub pos0: Vec<DVec2>,
     /// Start-of-step velocity.
@@ -168,6 +171,7 @@ impl SolverArrays {
             + b(&self.acc)
             + b(&self.visc_dv)
             + b(&self.kgc)
+            + b(&self.transport)
             + b(&self.pos0)
             + b(&self.vel0)
             + b(&self.rho0)

@@ -8,7 +8,7 @@ use crate::plugins::{
     ghosts::GhostsPlugin, health::HealthPlugin, integrator::IntegratorPlugin,
     kernel_correction::KernelCorrectionPlugin, momentum::MomentumPlugin,
     neighbours::NeighboursPlugin, obstacles::ObstaclesPlugin, periodic::PeriodicPlugin,
-    shifting::ShiftingPlugin, writeback::WritebackPlugin,
+    shifting::ShiftingPlugin, summation::SummationPlugin, writeback::WritebackPlugin,
 };
 
 /// An ordered list of plugins; systems of one set run in the order their plugins add them.
@@ -54,13 +54,14 @@ impl PluginGroup {
 }
 
 /// The built-in physics for kernel `K`, with `extra` pair terms in the interaction loop:
-/// neighbours, density, ghosts, free surface, momentum, kernel correction, integrator, health,
+/// neighbours, density, summation (skipped unless the scene sums density), ghosts, free surface, momentum, kernel correction, integrator, health,
 /// writeback, periodic, obstacles, gauges (these three build nothing for a scene without them),
-/// shifting (registered always, skipped unless the scene asks for it).
+/// shifting and the transport velocity (registered always, skipped unless the scene asks).
 pub fn builtin_plugins<K: Kernel, X: PairTerm>(extra: X) -> PluginGroup {
     PluginGroup::default()
         .with(NeighboursPlugin)
         .with(DensityPlugin)
+        .with(SummationPlugin::<K>::default())
         .with(GhostsPlugin::<K>::default())
         .with(FreeSurfacePlugin)
         .with(MomentumPlugin::<K, X>::new(extra))

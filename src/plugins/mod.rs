@@ -14,4 +14,5 @@ pub mod neighbours;
 pub mod obstacles;
 pub mod periodic;
 pub mod shifting;
+pub mod summation;
 pub mod writeback;

@@ -1,21 +1,26 @@
-//! Particle regularisation: the geometric free-surface detection and the δ+-SPH shift, once per
-//! step at the end of the `Neighbours` set (after the rebuild, the periodic images and Δt), so
-//! they see the gathered state with valid neighbour lists and every stage sees the shifted one.
-//! Both are registered for every scene and skipped by their run conditions when off.
+//! Particle regularisation: the geometric free-surface detection, the δ+-SPH shift and the
+//! transport velocity, once per step at the end of the `Neighbours` set (after the rebuild, the
+//! periodic images and Δt), so they see the gathered state with valid neighbour lists and every
+//! stage sees the moved one. All are registered for every scene and skipped by their run
+//! conditions when off.
 
 use bevy_ecs::prelude::*;
 use std::marker::PhantomData;
 
 use crate::ecs::plan::RunWhen;
 use crate::ecs::resources::{RegularisationChoice, SimParams};
-use crate::ecs::sets::StepSystems;
+use crate::ecs::sets::{StageSystems, StepSystems};
 use crate::numerics::kernels::Kernel;
 use crate::numerics::shifting::ShiftLaw;
 use crate::numerics::solver_arrays::SolverArrays;
+use crate::numerics::transport::{TransportLaw, TransportStress};
 use crate::plugins::api::{SphPlugin, add_system};
 use crate::scene::{Shifting, SurfaceDetection};
+use crate::systems::interactions::PairTerms;
+use crate::systems::pair_pass::pair_pass;
 use crate::systems::shifting::shift_particles;
 use crate::systems::surface_geometry::{SurfaceGeometry, detect_surface_geometry};
+use crate::systems::transport::transport_velocity;
 
 /// Surface detection and particle shifting with kernel `K`, as the scene chose.
 pub struct ShiftingPlugin<K: Kernel>(PhantomData<K>);
@@ -63,5 +68,24 @@ impl<K: Kernel> SphPlugin for ShiftingPlugin<K> {
             world.insert_resource(law);
         }
         add_system(world, set, shift_particles::<K>, RunWhen::Shifting, note);
+        let mut note = String::from("Adami, Hu & Adams 2013: δu from a background pressure");
+        let mut stress = true;
+        if let Shifting::TransportVelocity(o) = choice.shifting {
+            stress = o.stress;
+            let law = TransportLaw::new(&o, &params);
+            world.resource_mut::<SolverArrays>().move_allowance = law.max_shift;
+            note = format!("{note}, p_b = {:.4e} Pa", law.background_pressure);
+            world.insert_resource(law);
+        }
+        let (tv, when) = (transport_velocity::<K>, RunWhen::TransportVelocity);
+        add_system(world, set, tv, when, note);
+        if !stress {
+            return;
+        }
+        // The stress term walks the pairs again after the interaction loop, in each stage.
+        world.insert_resource(PairTerms(TransportStress));
+        let stress = pair_pass::<K, TransportStress>;
+        let note = "∇·(ρ u ⊗ δu)/ρ, a pair pass of its own";
+        add_system(world, StageSystems::Momentum, stress, when, note);
     }
 }

@@ -212,6 +212,39 @@ pub enum Shifting {
     Off,
     /// δ+-SPH shifting (Sun et al. 2017) in the form of Lind et al. (2012).
     DeltaPlus(ShiftOptions),
+    /// The transport-velocity formulation (Adami, Hu & Adams 2013) for closed and periodic
+    /// flows: particles move with ũ = u + δu, δu from a background pressure, and the momentum
+    /// equation gains the stress of the difference, ∇·(ρ u ⊗ δu)/ρ.
+    TransportVelocity(TransportOptions),
+}
+
+/// The parameters of the transport-velocity formulation.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TransportOptions {
+    /// Background pressure p_b of the transport velocity, Pa; `None`: ρ0 C² (Adami et al.'s
+    /// p_b = p0 with γ = 1) \[None\].
+    #[serde(default)]
+    pub background_pressure: Option<f64>,
+    /// Largest transport displacement per step, Δt |δu|, as a fraction of h \[0.05\].
+    #[serde(default = "defaults::max_shift")]
+    pub max_shift: f64,
+    /// Whether the momentum equation gets the stress term ∇·(ρ u ⊗ δu)/ρ \[true\]; without it
+    /// the transport velocity is a plain position correction.
+    #[serde(default = "defaults::yes")]
+    pub stress: bool,
+}
+
+/// How the fluid's density is found.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DensityScheme {
+    /// Integrated from the continuity equation (10): the paper's.
+    #[default]
+    Continuity,
+    /// Summed from the positions each stage, ρ_a = Σ_b m_b W_ab: consistent with where the
+    /// particles are (so shifted or transported particles carry no stale density), for closed
+    /// and periodic flows only (a free surface's missing neighbours would lower ρ).
+    Summation,
 }
 
 /// The parameters of δ+-SPH shifting,
@@ -288,6 +321,9 @@ pub struct Scene {
     /// Density diffusion (δ-SPH).
     #[serde(default)]
     pub density_diffusion: Diffusion,
+    /// Continuity or summation density \[Continuity\].
+    #[serde(default)]
+    pub density_scheme: DensityScheme,
     /// Continuity and pressure terms \[Standard\].
     #[serde(default)]
     pub pressure_term: PressureTerm,
@@ -411,6 +447,9 @@ mod defaults {
     }
     pub fn max_shift() -> f64 {
         0.05
+    }
+    pub fn yes() -> bool {
+        true
     }
 }
 
@@ -1006,6 +1045,7 @@ fn check_free_surface(s: &Scene) -> Check {
 
 /// The shifting's parameters, and a surface detection wherever the fluid may have a surface.
 fn check_shifting(s: &Scene) -> Check {
+    check_closed_flow_options(s)?;
     let Shifting::DeltaPlus(o) = s.shifting else {
         return Ok(());
     };
@@ -1026,6 +1066,39 @@ fn check_shifting(s: &Scene) -> Check {
         return Err((
             "shifting",
             "shifting a fluid with a free surface needs surface_detection: Geometric (else surface particles are pushed out of the fluid)".to_string(),
+        ));
+    }
+    Ok(())
+}
+
+/// Summation density and the transport velocity: closed or periodic flows only.
+fn check_closed_flow_options(s: &Scene) -> Check {
+    let closed = s.fluid_fills_closed_box() && s.free_surface == FreeSurfaceChoice::Off;
+    if s.density_scheme == DensityScheme::Summation && !closed {
+        return Err((
+            "density_scheme",
+            "density_scheme: Summation needs a fluid that fills a closed or periodic box and free_surface: Off (a free surface's missing neighbours would lower ρ there)".to_string(),
+        ));
+    }
+    let Shifting::TransportVelocity(o) = s.shifting else {
+        return Ok(());
+    };
+    let pb_ok = o
+        .background_pressure
+        .is_none_or(|p| p.is_finite() && p > 0.0);
+    let m_ok = o.max_shift.is_finite() && o.max_shift > 0.0 && o.max_shift <= 0.25;
+    if !(pb_ok && m_ok) {
+        return Err((
+            "shifting",
+            format!(
+                "the transport velocity needs background_pressure > 0 Pa and 0 < max_shift ≤ 0.25 (of h), got {o:?}"
+            ),
+        ));
+    }
+    if !closed {
+        return Err((
+            "shifting",
+            "TransportVelocity needs a fluid that fills a closed or periodic box and free_surface: Off (a background pressure would push surface particles out)".to_string(),
         ));
     }
     Ok(())

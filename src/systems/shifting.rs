@@ -18,7 +18,7 @@ use crate::systems::periodic::PeriodicBox;
 use crate::systems::surface_geometry::SurfaceGeometry;
 
 /// Whether slot `i` is a fluid particle of its own (not a periodic image).
-fn real_fluid(a: &SolverArrays, i: usize) -> bool {
+pub(crate) fn real_fluid(a: &SolverArrays, i: usize) -> bool {
     a.kind[i] == Kind::Fluid && a.entity[i] != Entity::PLACEHOLDER
 }
 

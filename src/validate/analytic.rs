@@ -92,8 +92,8 @@ pub fn taylor_green_with(
         "snapshots=[]".into(),
     ];
     sets.extend_from_slice(edits);
-    // Δt keeps the scene's ratio 6e-4 s / 6.5e-4 s = 12/13 to the acoustic bound cfl·h/C, so an edit
-    // of h (the paper's h = 0.8 l0) stays stable.
+    // Δt is 12/13 of the acoustic bound cfl·h/C (the scene's 7.4e-4 s of 8e-4 s, near enough), so
+    // an edit of h (the paper's h = 0.8 l0) stays stable.
     let mut probe = sets.clone();
     probe.push("time_step=1e-8".into());
     let bound = load(root, "taylor_green.ron", &probe)?.max_time_step();

@@ -20,7 +20,10 @@ const TG_PRESETS: [(&str, &[&str]); 3] = [
             "shifting=Off",
         ],
     ),
-    ("modern", &["shifting=Off"]),
+    (
+        "modern",
+        &["shifting=Off", "h_ratio=1.3", "viscous_model=Morris"],
+    ),
     ("accurate", &[]),
 ];
 
@@ -82,7 +85,7 @@ fn run_all(o: &Options, md: &mut String) -> Vec<Row> {
 pub fn section(o: &Options, dir: &Path) -> Result<String, String> {
     eprintln!("analytic flows");
     let mut md = String::from(
-        "\n## 7. Analytic flows (periodic boxes)\n\nEach preset's physics on the case's geometry: paper = cubic spline, h = 0.8 l0, the paper's laminar term (for Poiseuille with two layers of dynamic no-slip walls: ghost rows cannot make its ceiling); modern = Wendland C2, h = 1.3 l0, Morris viscosity (Poiseuille: dynamic no-slip walls with the Adami wall velocity); accurate = the scene files as they are (`scenes/taylor_green.ron`: modern + δ+-SPH shifting with C = 0.5 and the velocity correction; `scenes/poiseuille.ron`: modern + `MorrisWalls(6.0)`).\n\nTaylor–Green vortex, Re = 100 on the unit box, to t = 2 s: decay-rate error = |k − 8π²/Re|/(8π²/Re), k fitted to ln max|u| over t ≤ 2 s; KE error = |E(1)/E(0) − e^(−16π²/Re)| relative; max-speed error the same for max |u| at t = 1 s. Poiseuille flow between plates d = 1 mm apart (Morris et al. 1997), steady at 2 s: relative L2 of u(y) against F y (d − y)/(2ν), and the fastest particle over the exact centre speed.\n\n",
+        "\n## 7. Analytic flows (periodic boxes)\n\nEach preset's physics on the case's geometry: paper = cubic spline, h = 0.8 l0, the paper's laminar term (for Poiseuille with two layers of dynamic no-slip walls: ghost rows cannot make its ceiling); modern = Wendland C2, h = 1.3 l0, Morris viscosity (Poiseuille: dynamic no-slip walls with the Adami wall velocity); accurate = the scene files as they are (`scenes/taylor_green.ron`: Wendland C2 at h = 1.6 l0, the lattice-normalised Morris term `MorrisWalls(6.0)`, δ+-SPH shifting with C = 0.5 and the velocity correction; `scenes/poiseuille.ron`: modern + `MorrisWalls(6.0)`).\n\nTaylor–Green vortex, Re = 100 on the unit box, to t = 2 s: decay-rate error = |k − 8π²/Re|/(8π²/Re), k fitted to ln max|u| over t ≤ 2 s; KE error = |E(1)/E(0) − e^(−16π²/Re)| relative; max-speed error the same for max |u| at t = 1 s. Poiseuille flow between plates d = 1 mm apart (Morris et al. 1997), steady at 2 s: relative L2 of u(y) against F y (d − y)/(2ν), and the fastest particle over the exact centre speed.\n\n",
     );
     let rows = run_all(o, &mut md);
     md += "| preset | cells | wall s | decay-rate error | KE error, t = 1 s | max-speed error, t = 1 s |\n|---|---|---|---|---|---|\n";
