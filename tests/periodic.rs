@@ -124,8 +124,9 @@ fn taylor_green_runs_periodically_and_loses_energy() {
 
 #[test]
 fn taylor_green_with_shifting_decays_at_the_exact_rate() {
-    // The scene's shifting at 25²: measured KE error 0.094 at t = 1 s and decay-rate error 0.073
-    // (without shifting 0.98 and 2.1: the lattice disorders and the vortex collapses).
+    // The scene at 25² (h = 1.6 l0, normalised Morris, shifting): KE error 0.034 at t = 1 s in
+    // docs/VALIDATION.md; at h = 1.3 without shifting 0.98 and a rate error of 2.1 (the lattice
+    // disorders and the vortex collapses).
     let r = sph_ecs::validate::analytic::taylor_green(Path::new(env!("CARGO_MANIFEST_DIR")), 25)
         .unwrap();
     let (rate, rate_error) = r.decay_rate.unwrap();

@@ -187,3 +187,89 @@ fn the_options_are_refused_where_a_free_surface_may_be() {
         assert!(msg.contains("closed or periodic"), "{msg}");
     }
 }
+
+/// The Taylor–Green scene at 20² with the transport velocity and summation density.
+fn tvf_taylor_green(extra: &[&str]) -> sph_ecs::scene::Scene {
+    let mut sets: Vec<String> = [
+        "spacing=0.05",
+        "time_step=1.8e-3",
+        "end=Seconds(0.09)",
+        "snapshots=[]",
+        TVF,
+        "density_scheme=Summation",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    sph_ecs::scene::load(std::path::Path::new("scenes/taylor_green.ron"), &sets)
+        .expect("the scene")
+        .scene
+}
+
+#[test]
+fn a_transport_velocity_run_steps_through_the_whole_schedule_in_order() {
+    let scene = tvf_taylor_green(&[]);
+    let mut sim = sph_ecs::app::simulation::Simulation::new(&scene);
+    let plan = sim.plan();
+    let at = |name: &str| {
+        plan.find(name)
+            .unwrap_or_else(|| panic!("{name} missing:\n{plan}"))
+    };
+    assert!(at("runs     refresh_periodic_images") < at("runs     summation_density"));
+    assert!(at("runs     summation_density") < at("runs     equation_of_state"));
+    assert!(at("runs     interactions") < at("runs     pair_pass<WendlandC2, TransportStress>"));
+    let kinetic = |sim: &mut sph_ecs::app::simulation::Simulation| {
+        let mut q = sim.world.query::<(&Kind, &Velocity, &Mass)>();
+        q.iter(&sim.world)
+            .filter(|r| *r.0 == Kind::Fluid)
+            .map(|(_, v, m)| 0.5 * m.0 * v.0.length_squared())
+            .sum::<f64>()
+    };
+    let e0 = kinetic(&mut sim);
+    for _ in 0..scene.step_count() {
+        sim.step().expect("a healthy run");
+    }
+    // Viscous decay over 0.09 s is e^(−4νk²t) = 0.868 of the energy; a coarse lattice is allowed
+    // a wide band, a blown-up or frozen one is not.
+    let ratio = kinetic(&mut sim) / e0;
+    assert!(ratio > 0.7 && ratio < 0.95, "kinetic energy ratio {ratio}");
+}
+
+#[test]
+fn without_the_stress_term_there_is_no_stress_pass() {
+    let scene = tvf_taylor_green(&["shifting=TransportVelocity((stress: false))"]);
+    let plan = sph_ecs::app::simulation::Simulation::new(&scene).plan();
+    assert!(plan.contains("runs     transport_velocity"), "{plan}");
+    assert!(!plan.contains("TransportStress"), "{plan}");
+    let plain =
+        sph_ecs::app::simulation::Simulation::new(&tvf_taylor_green(&["shifting=Off"])).plan();
+    assert!(plain.contains("skipped  transport_velocity"), "{plain}");
+    assert!(!plain.contains("TransportStress"), "{plain}");
+}
+
+#[test]
+fn summation_refuses_density_diffusion_and_shifts_are_bounded_by_the_skin() {
+    let load = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        sph_ecs::scene::load(std::path::Path::new("scenes/taylor_green.ron"), &sets)
+    };
+    let e = load(&[
+        "density_scheme=Summation",
+        "density_diffusion=Fourtakas(0.1)",
+    ])
+    .unwrap_err();
+    assert!(e.to_string().contains("density_diffusion: Off"), "{e}");
+    let e = load(&["shifting=TransportVelocity((max_shift: 0.2))"]).unwrap_err();
+    assert!(e.to_string().contains("max_shift ≤ 0.1"), "{e}");
+    let e = load(&[
+        "shifting=DeltaPlus((coefficient: Some(0.5), max_shift: 0.08, velocity_correction: true))",
+    ])
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("half that with the velocity correction"),
+        "{e}"
+    );
+    assert!(load(&["shifting=DeltaPlus((coefficient: Some(0.5), max_shift: 0.08))"]).is_ok());
+}

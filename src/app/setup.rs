@@ -226,6 +226,9 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams, mass: f
         n_wall += w;
         n_ghost += g;
     }
+    if s.density_scheme == crate::scene::DensityScheme::Summation {
+        masses_for_summation(world, s.rho0);
+    }
     if !s.gauges.is_empty() || !s.obstacles.is_empty() {
         world.insert_resource(crate::systems::gauges::GaugeLog {
             gauges: s.gauges.clone(),
@@ -273,18 +276,22 @@ fn spawn_fluid(world: &mut World, s: &Scene, eos: &Tait, mass: f64, state: &Star
                     (Density(eos.density(p)), Pressure(p), u)
                 }
             };
-            // Summed density sees only masses: each carries its share of the start density, so
-            // the summed ρ (and the pressure) starts where the continuity form would.
-            let m = match s.density_scheme {
-                crate::scene::DensityScheme::Continuity => mass,
-                crate::scene::DensityScheme::Summation => mass * rho.0 / s.rho0,
-            };
-            fluid.push((Kind::Fluid, Position(x), Velocity(u), rho, p, Mass(m)));
+            fluid.push((Kind::Fluid, Position(x), Velocity(u), rho, p, Mass(mass)));
         }
     }
     let n = fluid.len();
     world.spawn_batch(fluid);
     n
+}
+
+/// Summed density sees only masses: each particle (fluid, wall or ghost) gets its share of its
+/// start density, m ρ/ρ0, so the summed ρ (and the pressure, hydrostatic or Taylor–Green) starts
+/// where the continuity form would.
+fn masses_for_summation(world: &mut World, rho0: f64) {
+    let mut q = world.query::<(&Density, &mut Mass)>();
+    for (rho, mut m) in q.iter_mut(world) {
+        m.0 *= rho.0 / rho0;
+    }
 }
 
 /// Dynamic or Adami walls: `layers` layers of wall particles; returns the count.

@@ -54,7 +54,8 @@ impl PluginGroup {
 }
 
 /// The built-in physics for kernel `K`, with `extra` pair terms in the interaction loop:
-/// neighbours, density, summation (skipped unless the scene sums density), ghosts, free surface, momentum, kernel correction, integrator, health,
+/// neighbours, density, summation (skipped unless the scene sums density), ghosts, free
+/// surface, momentum, kernel correction, integrator, health,
 /// writeback, periodic, obstacles, gauges (these three build nothing for a scene without them),
 /// shifting and the transport velocity (registered always, skipped unless the scene asks).
 pub fn builtin_plugins<K: Kernel, X: PairTerm>(extra: X) -> PluginGroup {

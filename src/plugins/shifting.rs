@@ -68,24 +68,30 @@ impl<K: Kernel> SphPlugin for ShiftingPlugin<K> {
             world.insert_resource(law);
         }
         add_system(world, set, shift_particles::<K>, RunWhen::Shifting, note);
-        let mut note = String::from("Adami, Hu & Adams 2013: δu from a background pressure");
-        let mut stress = true;
-        if let Shifting::TransportVelocity(o) = choice.shifting {
-            stress = o.stress;
-            let law = TransportLaw::new(&o, &params);
-            world.resource_mut::<SolverArrays>().move_allowance = law.max_shift;
-            note = format!("{note}, p_b = {:.4e} Pa", law.background_pressure);
-            world.insert_resource(law);
-        }
-        let (tv, when) = (transport_velocity::<K>, RunWhen::TransportVelocity);
-        add_system(world, set, tv, when, note);
-        if !stress {
-            return;
-        }
-        // The stress term walks the pairs again after the interaction loop, in each stage.
+        transport_systems::<K>(world, choice.shifting, &params);
+    }
+}
+
+/// The transport-velocity pass (always registered, skipped unless chosen) and, only when the
+/// scene chose it with its stress term, the stress term's pair pass.
+fn transport_systems<K: Kernel>(world: &mut World, shifting: Shifting, params: &SimParams) {
+    let mut note = String::from("Adami, Hu & Adams 2013: δu from a background pressure");
+    let mut stress = false;
+    if let Shifting::TransportVelocity(o) = shifting {
+        stress = o.stress;
+        let law = TransportLaw::new(&o, params);
+        world.resource_mut::<SolverArrays>().move_allowance = law.max_shift;
+        note = format!("{note}, p_b = {:.4e} Pa", law.background_pressure);
+        world.insert_resource(law);
+    }
+    let (set, when) = (StepSystems::Neighbours, RunWhen::TransportVelocity);
+    add_system(world, set, transport_velocity::<K>, when, note);
+    if stress {
+        // The stress term walks the pairs again after the interaction loop, in each stage; it
+        // reads the δu the pass fills, so it exists only beside a law.
         world.insert_resource(PairTerms(TransportStress));
-        let stress = pair_pass::<K, TransportStress>;
+        let pass = pair_pass::<K, TransportStress>;
         let note = "∇·(ρ u ⊗ δu)/ρ, a pair pass of its own";
-        add_system(world, StageSystems::Momentum, stress, when, note);
+        add_system(world, StageSystems::Momentum, pass, when, note);
     }
 }

@@ -28,7 +28,7 @@ impl<K: Kernel> SphPlugin for SummationPlugin<K> {
         true
     }
     fn build(&self, world: &mut World) {
-        let note = "ρ = Σ m W from the positions; the continuity update is not used";
+        let note = "fluid ρ = Σ m W from the positions, in place of its continuity update (walls keep theirs)";
         let (set, first) = (StageSystems::Density, Placement::First);
         add_system_at(
             world,

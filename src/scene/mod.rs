@@ -1053,12 +1053,15 @@ fn check_shifting(s: &Scene) -> Check {
         .coefficient
         .is_none_or(|c| c.is_finite() && c > 0.0 && c <= 10.0);
     let r_ok = o.r.is_finite() && (0.0..=1.0).contains(&o.r) && o.n <= 16;
-    let m_ok = o.max_shift.is_finite() && o.max_shift > 0.0 && o.max_shift <= 0.25;
+    // The move after the neighbour rebuild (twice the shift with the velocity correction) must
+    // fit in the lists' half skin beside the predictor's drift.
+    let room = if o.velocity_correction { 2.0 } else { 1.0 };
+    let m_ok = o.max_shift.is_finite() && o.max_shift > 0.0 && room * o.max_shift <= MAX_MOVE;
     if !(c_ok && r_ok && m_ok) {
         return Err((
             "shifting",
             format!(
-                "shifting needs 0 < coefficient ≤ 10, R in [0, 1], n ≤ 16 and 0 < max_shift ≤ 0.25 (of h), got {o:?}"
+                "shifting needs 0 < coefficient ≤ 10, R in [0, 1], n ≤ 16 and 0 < max_shift ≤ {MAX_MOVE} (of h; half that with the velocity correction, so the neighbour lists stay exact), got {o:?}"
             ),
         ));
     }
@@ -1071,6 +1074,11 @@ fn check_shifting(s: &Scene) -> Check {
     Ok(())
 }
 
+/// Largest move per step, as a fraction of h, that a shift or the transport velocity may make
+/// after the neighbour rebuild: the lists' half skin is 0.15 h (`DEFAULT_SKIN` of the 2h
+/// support), and the rest is left for the predictor's drift.
+const MAX_MOVE: f64 = 0.1;
+
 /// Summation density and the transport velocity: closed or periodic flows only.
 fn check_closed_flow_options(s: &Scene) -> Check {
     let closed = s.fluid_fills_closed_box() && s.free_surface == FreeSurfaceChoice::Off;
@@ -1080,18 +1088,24 @@ fn check_closed_flow_options(s: &Scene) -> Check {
             "density_scheme: Summation needs a fluid that fills a closed or periodic box and free_surface: Off (a free surface's missing neighbours would lower ρ there)".to_string(),
         ));
     }
+    if s.density_scheme == DensityScheme::Summation && s.density_diffusion != Diffusion::Off {
+        return Err((
+            "density_diffusion",
+            "density_scheme: Summation replaces the continuity equation, so density diffusion would do nothing: set density_diffusion: Off".to_string(),
+        ));
+    }
     let Shifting::TransportVelocity(o) = s.shifting else {
         return Ok(());
     };
     let pb_ok = o
         .background_pressure
         .is_none_or(|p| p.is_finite() && p > 0.0);
-    let m_ok = o.max_shift.is_finite() && o.max_shift > 0.0 && o.max_shift <= 0.25;
+    let m_ok = o.max_shift.is_finite() && o.max_shift > 0.0 && o.max_shift <= MAX_MOVE;
     if !(pb_ok && m_ok) {
         return Err((
             "shifting",
             format!(
-                "the transport velocity needs background_pressure > 0 Pa and 0 < max_shift ≤ 0.25 (of h), got {o:?}"
+                "the transport velocity needs background_pressure > 0 Pa and 0 < max_shift ≤ {MAX_MOVE} (of h, so the neighbour lists stay exact), got {o:?}"
             ),
         ));
     }

@@ -2,7 +2,9 @@
 //! walks the neighbours again after that loop and adds the terms' dρ/dt and du/dt to every
 //! fluid particle's. It costs a second walk, but keeps an optional term (the transport
 //! velocity's stress, a program's own) from multiplying the loop's instantiations. Walls act
-//! as slip walls here (`uab` has no no-slip ghost velocity, `shear` is `fluid_b`).
+//! as slip walls here (`uab` has no no-slip ghost velocity, `shear` is `fluid_b`). The pass does
+//! not add the loop's own continuity and pressure terms whatever [`PairTerm::BASE`] says, and
+//! whoever inserts `PairTerms<T>` calls [`PairTerm::init`] first if the terms need it.
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
