@@ -14,7 +14,7 @@ fn a_hydrostatic_tank_stores_the_elastic_energy_of_its_pressure() {
     let s = load(&path, &[]).unwrap().scene;
     let mut sim = Simulation::new(&s);
     let snap = sim.snapshot();
-    let e = elastic_energy(&snap, sim.info().mass, sim.params());
+    let e = elastic_energy(&snap, sim.params());
     let (c, g, h, l) = (
         s.sound_speed_mps(),
         s.gravity,

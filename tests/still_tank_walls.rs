@@ -4,6 +4,7 @@
 //! study and prints its table.
 
 use glam::DVec2;
+use sph_ecs::ecs::components::{Kind, Position};
 use sph_ecs::ecs::resources::SimParams;
 use sph_ecs::numerics::kernels::{CubicSpline, WendlandC2};
 use sph_ecs::numerics::lattice_gradient::LatticeGradient;
@@ -224,4 +225,97 @@ fn adami_walls_extrapolate_the_hydrostatic_pressure_to_the_wall_particles() {
         worst > 0.0 && worst < 3e-3,
         "worst wall pressure error {worst}"
     );
+}
+
+#[test]
+fn a_still_tank_starts_mirror_symmetric_with_both_side_walls_hydrostatic() {
+    // scenes/still_tank.ron: the column fills the tank, so the right wall's layers stand beside
+    // water as the left wall's do. They used to start at ρ0 (p = 0), which pushed the last
+    // fluid column into the right wall at 0.1 √(gH) within 0.002 s.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/still_tank.ron");
+    let loaded = sph_ecs::scene::load(&path, &[]).unwrap();
+    let s = &loaded.scene;
+    let mut sim = sph_ecs::app::simulation::Simulation::new(s);
+    let length = s.tank.length;
+    let mirror_of = |snap: &sph_ecs::output::Snapshot, i: usize| -> usize {
+        let want = DVec2::new(length - snap.position[i].x, snap.position[i].y);
+        (0..snap.len())
+            .min_by(|&a, &b| {
+                let da = snap.position[a].distance_squared(want);
+                da.total_cmp(&snap.position[b].distance_squared(want))
+            })
+            .unwrap()
+    };
+    let start = sim.snapshot();
+    let scale = (s.gravity * s.column.height).sqrt();
+    let mut worst_p: f64 = 0.0;
+    for i in 0..start.len() {
+        if start.kind[i] == Kind::Wall && start.position[i].y > 0.0 {
+            let j = mirror_of(&start, i);
+            assert!(
+                start.position[j].distance(DVec2::new(
+                    length - start.position[i].x,
+                    start.position[i].y
+                )) < 1e-9
+            );
+            worst_p = worst_p.max((start.pressure[i] - start.pressure[j]).abs());
+        }
+    }
+    assert!(
+        worst_p < 1e-9,
+        "side walls' start pressures differ by {worst_p} Pa"
+    );
+    for _ in 0..20 {
+        sim.step().expect("healthy step");
+    }
+    let snap = sim.snapshot();
+    let (mut worst_u, mut fastest): (f64, f64) = (0.0, 0.0);
+    for i in 0..snap.len() {
+        if snap.kind[i] == Kind::Fluid {
+            let j = mirror_of(&snap, i);
+            worst_u = worst_u.max((snap.velocity[i].x + snap.velocity[j].x).abs() / scale);
+            fastest = fastest.max(snap.velocity[i].length() / scale);
+        }
+    }
+    // Measured with the ρ0 right wall: 0.1 √(gH) in the last column after 0.002 s.
+    assert!(worst_u < 1e-6, "u_x is not mirrored: {worst_u} √(gH)");
+    assert!(
+        fastest < 1e-2,
+        "fastest fluid particle {fastest} √(gH) after 20 steps"
+    );
+}
+
+#[test]
+fn layered_walls_fill_their_corner_blocks() {
+    // Layer k of the floor used to stop at the k-th column of the side walls: three of the nine
+    // places of a 3-layer corner block were empty, one of them within the support of the
+    // corner fluid particle.
+    for (boundary, layers) in [("Dynamic(3)", 3usize), ("Adami(2)", 2), ("Dynamic(4)", 4)] {
+        let s = TinyWorld::scene(&[&format!("boundary={boundary}")]);
+        let mut w = TinyWorld::from_scene(&s);
+        let (l0, length) = (s.spacing, s.tank.length);
+        let mut q = w.world.query::<(&Kind, &Position)>();
+        let walls: Vec<DVec2> = q
+            .iter(&w.world)
+            .filter(|(k, _)| **k == Kind::Wall)
+            .map(|(_, p)| p.0)
+            .collect();
+        let left = walls.iter().filter(|p| p.x < 0.0 && p.y < 0.0).count();
+        let right = walls.iter().filter(|p| p.x > length && p.y < 0.0).count();
+        assert_eq!(
+            (left, right),
+            (layers * layers, layers * layers),
+            "{boundary}"
+        );
+        // Each place of the block once, on the half-spacing lattice.
+        let mut seen = std::collections::BTreeSet::new();
+        for p in walls.iter().filter(|p| p.x < 0.0 && p.y < 0.0) {
+            let (i, j) = (
+                (p.x / l0 - 0.5).round() as i64,
+                (p.y / l0 - 0.5).round() as i64,
+            );
+            assert!((p.x - (i as f64 + 0.5) * l0).abs() < 1e-12, "{p}");
+            assert!(seen.insert((i, j)), "two wall particles at {p}");
+        }
+    }
 }

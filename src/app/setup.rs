@@ -309,11 +309,19 @@ fn spawn_layer_walls(
     // between the fluid and the first layer, at x = 0, y = 0 and x = length (and
     // y = height with a ceiling). A periodic direction has no walls across it, and the
     // walls along it span exactly one period, so their images continue them.
+    // Every floor (and ceiling) layer runs the full width of the side walls, so the corner
+    // blocks are full: layer k used to stop at the k-th column, leaving three holes per corner,
+    // one within the support of the corner fluid particle.
     let (px, py) = (s.periodic.x, s.periodic.y);
+    let n_layers = layers as i64;
+    let (i0, i1) = if px {
+        (0, nl - 1)
+    } else {
+        (-n_layers, nl + n_layers - 1)
+    };
     let mut walls = Vec::new();
-    for k in 0..layers as i64 {
+    for k in 0..n_layers {
         let off = (k as f64 + 0.5) * l0;
-        let (i0, i1) = if px { (0, nl - 1) } else { (-(k + 1), nl + k) };
         if !py {
             for i in i0..=i1 {
                 walls.push(DVec2::new((i as f64 + 0.5) * l0, -off));
@@ -332,7 +340,10 @@ fn spawn_layer_walls(
     }
     let n = walls.len();
     world.spawn_batch(walls.into_iter().map(|x| {
-        let (rho, p) = state(x);
+        // The start state of the fluid across the wall line: a right wall beside a column that
+        // fills the tank is hydrostatic like the left one (it was left at ρ0, which pushed the
+        // still tank's last fluid column into it at 0.1 √(gH)).
+        let (rho, p) = state(DVec2::new(x.x.clamp(0.0, s.tank.length), x.y));
         (Kind::Wall, Position(x), rho, p, Mass(mass))
     }));
     n

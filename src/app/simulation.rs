@@ -159,6 +159,7 @@ impl Simulation {
             &Velocity,
             &Density,
             &Pressure,
+            &Mass,
             &FreeSurface,
         )>();
         // One pass per kind instead of collecting and sorting rows: no scratch allocation, and
@@ -169,15 +170,17 @@ impl Simulation {
         snap.velocity.reserve_exact(n);
         snap.density.reserve_exact(n);
         snap.pressure.reserve_exact(n);
+        snap.mass.reserve_exact(n);
         snap.free_surface.reserve_exact(n);
         for kind in SNAPSHOT_ORDER {
-            for (k, x, v, rho, p, fs) in q.iter(&self.world) {
+            for (k, x, v, rho, p, m, fs) in q.iter(&self.world) {
                 if *k == kind {
                     snap.kind.push(*k);
                     snap.position.push(x.0);
                     snap.velocity.push(v.0);
                     snap.density.push(rho.0);
                     snap.pressure.push(p.0);
+                    snap.mass.push(m.0);
                     snap.free_surface.push(fs.0);
                 }
             }

@@ -138,6 +138,16 @@ fn words_for(len: usize) -> usize {
 const LIST_CHUNK: usize = 1024;
 
 impl SolverArrays {
+    /// Whether slot `i` is a particle of its own, not a periodic image (images have no entity).
+    pub fn is_real(&self, i: usize) -> bool {
+        self.entity[i] != Entity::PLACEHOLDER
+    }
+
+    /// Whether slot `i` is a fluid particle of its own (not a periodic image).
+    pub fn is_real_fluid(&self, i: usize) -> bool {
+        self.kind[i] == Kind::Fluid && self.is_real(i)
+    }
+
     /// Number of particles.
     pub fn len(&self) -> usize {
         self.pos.len()

@@ -36,8 +36,8 @@ pub struct Sample {
     pub rho_max: f64,
 }
 
-/// Measures a snapshot; `mass` is the particle mass, `l0` the spacing, `g` gravity (m/s²).
-pub fn sample(snap: &Snapshot, mass: f64, l0: f64, g: f64) -> Sample {
+/// Measures a snapshot with its particles' masses; `l0` is the spacing, `g` gravity (m/s²).
+pub fn sample(snap: &Snapshot, l0: f64, g: f64) -> Sample {
     let fluid: Vec<usize> = (0..snap.len())
         .filter(|&i| snap.kind[i] == Kind::Fluid)
         .collect();
@@ -52,7 +52,12 @@ pub fn sample(snap: &Snapshot, mass: f64, l0: f64, g: f64) -> Sample {
     };
     // Fixed order, one thread: the same sums whatever the thread count.
     for (k, &i) in fluid.iter().enumerate() {
-        let (x, u, rho) = (snap.position[i], snap.velocity[i], snap.density[i]);
+        let (x, u, rho, mass) = (
+            snap.position[i],
+            snap.velocity[i],
+            snap.density[i],
+            snap.mass[i],
+        );
         s.e_kin += 0.5 * mass * u.length_squared();
         s.e_pot += mass * g * x.y;
         s.max_speed = s.max_speed.max(u.length());
@@ -76,11 +81,14 @@ pub fn sample(snap: &Snapshot, mass: f64, l0: f64, g: f64) -> Sample {
 /// run's EOS and background pressure. Fluid only, like the other energies. With the paper's
 /// free-surface threshold a particle below β ρ0 has p = 0, so compression work stops there: e is
 /// taken at β ρ0.
-pub fn elastic_energy(snap: &Snapshot, mass: f64, params: &SimParams) -> f64 {
+pub fn elastic_energy(snap: &Snapshot, params: &SimParams) -> f64 {
     let (eos, floor) = (Tait::of(params), params.beta * params.rho0);
     (0..snap.len())
         .filter(|&i| snap.kind[i] == Kind::Fluid)
-        .map(|i| mass * eos.elastic_energy(snap.density[i].max(floor), params.background_pressure))
+        .map(|i| {
+            let e = eos.elastic_energy(snap.density[i].max(floor), params.background_pressure);
+            snap.mass[i] * e
+        })
         .sum()
 }
 
@@ -115,6 +123,7 @@ mod tests {
             velocity: vec![DVec2::new(1.0, 0.0); n],
             density: vec![1000.0; n],
             pressure: vec![0.0; n],
+            mass: vec![0.1; n],
             kind: vec![Kind::Fluid; n],
             free_surface: vec![false; n],
             ..Default::default()
@@ -126,7 +135,6 @@ mod tests {
         let l0 = 0.01;
         let s = sample(
             &snap(&[(0.005, 0.005), (0.015, 0.005), (0.025, 0.005), (0.3, 0.005)]),
-            0.1,
             l0,
             9.81,
         );
@@ -134,5 +142,18 @@ mod tests {
         assert!((s.column_height - 0.01).abs() < 1e-12);
         assert!((s.e_kin - 4.0 * 0.05).abs() < 1e-12);
         assert_eq!(s.max_speed, 1.0);
+    }
+
+    #[test]
+    fn energies_weigh_each_particle_by_its_own_mass() {
+        let mut s = snap(&[(0.005, 0.01), (0.015, 0.02)]);
+        s.mass = vec![0.1, 0.3];
+        let m = sample(&s, 0.01, 10.0);
+        assert!((m.e_kin - 0.5 * (0.1 + 0.3)).abs() < 1e-12, "{}", m.e_kin);
+        assert!(
+            (m.e_pot - 10.0 * (0.1 * 0.01 + 0.3 * 0.02)).abs() < 1e-12,
+            "{}",
+            m.e_pot
+        );
     }
 }

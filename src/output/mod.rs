@@ -26,6 +26,8 @@ pub struct Snapshot {
     pub density: Vec<f64>,
     /// Gauge pressures, Pa.
     pub pressure: Vec<f64>,
+    /// Masses, kg per metre of depth (one for all unless the masses carry the start density).
+    pub mass: Vec<f64>,
     /// Particle kinds.
     pub kind: Vec<Kind>,
     /// Free-surface flags (fluid only; false for walls and ghosts).

@@ -210,6 +210,7 @@ mod tests {
             velocity: vec![DVec2::new(1.5, -2.0), DVec2::ZERO, DVec2::ZERO],
             density: vec![1000.0 + 1.0 / 3.0, 1001.25, 999.5],
             pressure: vec![12.5, 0.0, -3.0],
+            mass: vec![0.1; 3],
             kind: vec![Kind::Fluid, Kind::Wall, Kind::Ghost],
             free_surface: vec![true, false, false],
         }

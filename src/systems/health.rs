@@ -51,7 +51,7 @@ fn particle_check(a: &SolverArrays, l: &Limits, i: usize) -> Option<String> {
     if !(pos.is_finite() && vel.is_finite() && rho.is_finite() && p.is_finite()) {
         return Some("non-finite value".to_string());
     }
-    if a.entity[i] == Entity::PLACEHOLDER {
+    if !a.is_real(i) {
         return None; // a periodic image: its source is checked
     }
     let kind = a.kind[i];

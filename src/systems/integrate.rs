@@ -124,7 +124,7 @@ fn advance_clock(clock: &mut SimClock, ts: &mut TimeStep, arrays: &SolverArrays)
     if ts.adaptive.is_some() {
         // Periodic images' one-sided accelerations do not count.
         ts.max_acc = (0..arrays.len())
-            .filter(|&i| arrays.entity[i] != Entity::PLACEHOLDER)
+            .filter(|&i| arrays.is_real(i))
             .map(|i| arrays.acc[i].length() * arrays.fluid_mask[i])
             .fold(0.0, f64::max);
     }
@@ -164,7 +164,7 @@ pub fn verlet_stage(
         hist.valid.resize(need, false);
     }
     for i in 0..a.len() {
-        if a.entity[i] == Entity::PLACEHOLDER {
+        if !a.is_real(i) {
             continue; // a periodic image: refreshed from its source, not integrated
         }
         let k = a.entity[i].index_u32() as usize;

@@ -9,7 +9,6 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;
 
-use crate::ecs::components::Kind;
 use crate::ecs::resources::{SimParams, TimeStep};
 use crate::numerics::kernels::Kernel;
 use crate::numerics::shifting::{ShiftLaw, velocity_change};
@@ -17,17 +16,12 @@ use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 use crate::systems::periodic::PeriodicBox;
 use crate::systems::surface_geometry::SurfaceGeometry;
 
-/// Whether slot `i` is a fluid particle of its own (not a periodic image).
-pub(crate) fn real_fluid(a: &SolverArrays, i: usize) -> bool {
-    a.kind[i] == Kind::Fluid && a.entity[i] != Entity::PLACEHOLDER
-}
-
 /// The fastest real fluid particle's speed, m/s (a maximum: exact whatever the split).
 fn max_speed(a: &SolverArrays) -> f64 {
     (0..a.len())
         .into_par_iter()
         .with_min_len(PAR_MIN_LEN)
-        .filter(|&i| real_fluid(a, i))
+        .filter(|&i| a.is_real_fluid(i))
         .map(|i| a.vel[i].length())
         .reduce(|| 0.0, f64::max)
 }
@@ -81,7 +75,7 @@ pub fn shifting_stage<K: Kernel>(
     let moves: Vec<(DVec2, DVec2)> = (0..a.len())
         .into_par_iter()
         .with_min_len(PAR_MIN_LEN)
-        .map(|i| match real_fluid(a, i) {
+        .map(|i| match a.is_real_fluid(i) {
             true => shift_of(a, &kernel, law, factor, geo, i),
             false => (DVec2::ZERO, DVec2::ZERO),
         })

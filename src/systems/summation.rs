@@ -11,7 +11,6 @@ use crate::ecs::resources::SimParams;
 use crate::numerics::kernels::Kernel;
 use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 use crate::systems::periodic::PeriodicBox;
-use crate::systems::shifting::real_fluid;
 
 /// Σ_b m_b W_ab of slot `i`.
 pub fn summed_density<K: Kernel>(a: &SolverArrays, kernel: &K, i: usize) -> f64 {
@@ -33,7 +32,7 @@ pub fn summation_stage<K: Kernel>(
     let rho: Vec<f64> = (0..a.len())
         .into_par_iter()
         .with_min_len(PAR_MIN_LEN)
-        .map(|i| match real_fluid(a, i) {
+        .map(|i| match a.is_real_fluid(i) {
             true => summed_density(a, &kernel, i),
             false => a.rho[i],
         })

@@ -58,7 +58,7 @@ pub fn surface_geometry_stage<K: Kernel>(
         .into_par_iter()
         .with_min_len(PAR_MIN_LEN)
         .map(|a| match arrays.kind[a] {
-            Kind::Fluid if arrays.entity[a] != Entity::PLACEHOLDER => classify(arrays, &kernel, a),
+            Kind::Fluid if arrays.is_real(a) => classify(arrays, &kernel, a),
             _ => (1.0, DVec2::ZERO, false),
         })
         .collect();

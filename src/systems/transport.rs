@@ -14,7 +14,6 @@ use crate::numerics::kernels::Kernel;
 use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 use crate::numerics::transport::TransportLaw;
 use crate::systems::periodic::PeriodicBox;
-use crate::systems::shifting::real_fluid;
 
 /// Σ_b (V_a² + V_b²) ∇_a W_ab of slot `i` (every neighbour: walls push particles off too).
 fn pressure_sum<K: Kernel>(a: &SolverArrays, kernel: &K, i: usize) -> DVec2 {
@@ -39,7 +38,7 @@ pub fn transport_stage<K: Kernel>(
     let du: Vec<DVec2> = (0..a.len())
         .into_par_iter()
         .with_min_len(PAR_MIN_LEN)
-        .map(|i| match real_fluid(a, i) {
+        .map(|i| match a.is_real_fluid(i) {
             true => law.offset(pressure_sum(a, &kernel, i), a.mass[i], dt),
             false => DVec2::ZERO,
         })

@@ -59,7 +59,7 @@ pub fn run(
     // system does (then the writeback stays in every step).
     sim.set_lazy_components(true);
     announce(&sim, scene, opts, resume.is_some(), &say);
-    let mut out = Outputs::new(loaded, opts, sim.info().mass);
+    let mut out = Outputs::new(loaded, opts);
     if let Some(ck) = &resume {
         out.samples = ck.driver.samples.clone();
         out.series = ck.driver.series.clone();
@@ -292,8 +292,8 @@ impl<'a> Stepper<'a> {
         if want_sample || want_snap {
             let snap = self.sim.snapshot();
             let s = self.scene;
-            let mut row = sample(&snap, out.mass, s.spacing, s.gravity);
-            row.e_elastic = elastic_energy(&snap, out.mass, self.sim.params());
+            let mut row = sample(&snap, s.spacing, s.gravity);
+            row.e_elastic = elastic_energy(&snap, self.sim.params());
             out.samples.push(row);
             if want_snap {
                 out.write_snapshot(&snap)?;

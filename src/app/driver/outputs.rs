@@ -54,8 +54,6 @@ pub struct Outputs<'a> {
     loaded: &'a LoadedScene,
     /// The output folder.
     pub dir: PathBuf,
-    /// The particle mass, kg/m.
-    pub mass: f64,
     /// Time-series rows so far.
     pub samples: Vec<Sample>,
     /// Snapshots written so far: (time, file name).
@@ -67,11 +65,10 @@ pub struct Outputs<'a> {
 }
 
 impl<'a> Outputs<'a> {
-    pub fn new(loaded: &'a LoadedScene, opts: &RunOptions, mass: f64) -> Self {
+    pub fn new(loaded: &'a LoadedScene, opts: &RunOptions) -> Self {
         Outputs {
             loaded,
             dir: opts.out.clone(),
-            mass,
             samples: Vec::new(),
             series: Vec::new(),
             files: Vec::new(),
@@ -202,6 +199,7 @@ pub fn arrays_snapshot(arrays: &SolverArrays, params: &SimParams, time: f64) -> 
         snap.velocity.push(arrays.vel[i]);
         snap.density.push(arrays.rho[i]);
         snap.pressure.push(arrays.p[i]);
+        snap.mass.push(arrays.mass[i]);
         snap.free_surface.push(arrays.free_surface[i]);
     }
     snap
