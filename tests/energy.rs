@@ -26,4 +26,25 @@ fn a_hydrostatic_tank_stores_the_elastic_energy_of_its_pressure() {
         (e - exact).abs() < 0.05 * exact,
         "elastic energy {e} J/m, continuum {exact} J/m"
     );
+    // Each particle's own mass weighs its share (masses differ per particle under summation
+    // density): doubling the lower half's masses adds that half's energy once more.
+    let lower_half = |i: usize| snap.position[i].y < 0.5 * h;
+    let (mut heavy, mut only_lower) = (snap.clone(), snap.clone());
+    for i in 0..snap.len() {
+        if lower_half(i) {
+            heavy.mass[i] *= 2.0;
+        } else {
+            only_lower.mass[i] = 0.0;
+        }
+    }
+    let lower = elastic_energy(&only_lower, sim.params());
+    let e2 = elastic_energy(&heavy, sim.params());
+    assert!(
+        lower > 0.5 * e,
+        "the lower half holds most of it: {lower} of {e}"
+    );
+    assert!(
+        (e2 - (e + lower)).abs() < 1e-9 * e,
+        "doubled lower masses: {e2} J/m, expected {e} + {lower}"
+    );
 }

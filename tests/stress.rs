@@ -161,7 +161,6 @@ fn dam_break(preset: &[&str], tn: f64) -> Vec<(f64, f64)> {
         ],
     );
     let mut sim = sim_of(&s);
-    let info = sim.info();
     let mut mass0 = None;
     let mut energy = Vec::new();
     let steps = s.step_count();
@@ -179,7 +178,7 @@ fn dam_break(preset: &[&str], tn: f64) -> Vec<(f64, f64)> {
                         x.x >= 0.0 && x.x <= s.tank.length && x.y >= 0.0,
                         "step {k}: fluid at {x} is outside the tank"
                     );
-                    mass += info.mass;
+                    mass += snap.mass[i];
                 }
             }
             assert_eq!(mass, *mass0.get_or_insert(mass), "step {k}: mass is exact");

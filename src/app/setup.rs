@@ -310,8 +310,9 @@ fn spawn_layer_walls(
     // y = height with a ceiling). A periodic direction has no walls across it, and the
     // walls along it span exactly one period, so their images continue them.
     // Every floor (and ceiling) layer runs the full width of the side walls, so the corner
-    // blocks are full: layer k used to stop at the k-th column, leaving three holes per corner,
-    // one within the support of the corner fluid particle.
+    // blocks are full: layer k (0 next to the fluid) used to stop at the (k+1)-th column beyond
+    // each side wall, leaving L(L−1)/2 holes per corner for L layers (three for 3, one of them
+    // within the support of the corner fluid particle).
     let (px, py) = (s.periodic.x, s.periodic.y);
     let n_layers = layers as i64;
     let (i0, i1) = if px {

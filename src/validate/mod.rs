@@ -122,7 +122,8 @@ pub struct RunRecord {
     pub particles: usize,
     /// Fluid particles at the start.
     pub fluid: usize,
-    /// Fluid particles at the end (mass is the count times the one particle mass).
+    /// Fluid particles at the end (the validation's scenes keep one mass for all, so the fluid
+    /// mass is this count times `mass`).
     pub fluid_end: usize,
     /// The particle mass, kg/m.
     pub mass: f64,
