@@ -102,6 +102,16 @@ pub fn refresh_periodic_images(mut arrays: ResMut<SolverArrays>, pb: Res<Periodi
     }
 }
 
+/// Moves each image with its source after a pass that moved real particles (shifting, the
+/// transport velocity): position plus the image's shift, and velocity.
+pub fn follow_sources(a: &mut SolverArrays, images: &[(u32, u32, DVec2)]) {
+    for &(img, src, shift) in images {
+        let (i, s) = (img as usize, src as usize);
+        a.pos[i] = a.pos[s] + shift;
+        a.vel[i] = a.vel[s];
+    }
+}
+
 /// Wraps the components' positions back into the box after the writeback.
 pub fn wrap_positions(pb: Res<PeriodicBox>, mut q: Query<&mut Position>) {
     for mut x in &mut q {

@@ -13,7 +13,7 @@ use crate::ecs::resources::{SimParams, TimeStep};
 use crate::numerics::kernels::Kernel;
 use crate::numerics::shifting::{ShiftLaw, velocity_change};
 use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
-use crate::systems::periodic::PeriodicBox;
+use crate::systems::periodic::{PeriodicBox, follow_sources};
 use crate::systems::surface_geometry::SurfaceGeometry;
 
 /// The fastest real fluid particle's speed, m/s (a maximum: exact whatever the split).
@@ -86,11 +86,7 @@ pub fn shifting_stage<K: Kernel>(
             arrays.vel[i] += du;
         }
     }
-    for &(img, src, shift) in images {
-        let (i, s) = (img as usize, src as usize);
-        arrays.pos[i] = arrays.pos[s] + shift;
-        arrays.vel[i] = arrays.vel[s];
-    }
+    follow_sources(arrays, images);
 }
 
 /// System: the shift with kernel `K`, after the detection when the scene has one.

@@ -13,7 +13,7 @@ use crate::ecs::resources::{SimParams, TimeStep};
 use crate::numerics::kernels::Kernel;
 use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 use crate::numerics::transport::TransportLaw;
-use crate::systems::periodic::PeriodicBox;
+use crate::systems::periodic::{PeriodicBox, follow_sources};
 
 /// Σ_b (V_a² + V_b²) ∇_a W_ab of slot `i` (every neighbour: walls push particles off too).
 fn pressure_sum<K: Kernel>(a: &SolverArrays, kernel: &K, i: usize) -> DVec2 {
@@ -47,10 +47,9 @@ pub fn transport_stage<K: Kernel>(
         *x += *d * dt;
     }
     arrays.transport = du;
-    for &(img, src, shift) in images {
-        let (i, s) = (img as usize, src as usize);
-        arrays.pos[i] = arrays.pos[s] + shift;
-        arrays.transport[i] = arrays.transport[s];
+    follow_sources(arrays, images);
+    for &(img, src, _) in images {
+        arrays.transport[img as usize] = arrays.transport[src as usize];
     }
 }
 

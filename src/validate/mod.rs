@@ -123,10 +123,8 @@ pub struct RunRecord {
     /// Fluid particles at the start.
     pub fluid: usize,
     /// Fluid particles at the end (the validation's scenes keep one mass for all, so the fluid
-    /// mass is this count times `mass`).
+    /// mass is exact while this equals `fluid`).
     pub fluid_end: usize,
-    /// The particle mass, kg/m.
-    pub mass: f64,
     /// Why the run stopped early, if it did.
     pub failure: Option<String>,
     /// The scene's gauge rows (time, then one column per gauge value), if it has gauges.
@@ -156,7 +154,6 @@ pub fn run_scene(scene: &Scene, label: &str, sample_every: f64, snap_times: &[f6
         label: label.to_string(),
         particles: info.total(),
         fluid: info.fluid,
-        mass: info.mass,
         ..Default::default()
     };
     let started = Instant::now();
