@@ -142,6 +142,21 @@ macro_rules! diffusion_pair_term {
                 *drho += p.fluid_b
                     * self.pair(p.rho_a, p.rho_b, p.y_a, p.y_b, p.vol_b, p.rab, p.r, p.grad);
             }
+            /// Each term is V_b times a part antisymmetric in (a, b) (the density difference
+            /// changes sign, r_ab·∇W does not): computed once, b's half is −V_a times it.
+            #[inline(always)]
+            fn add_pair(
+                &self,
+                p: &Pair,
+                drho_a: &mut f64,
+                _: &mut DVec2,
+                drho_b: &mut f64,
+                _: &mut DVec2,
+            ) {
+                let d = self.pair(p.rho_a, p.rho_b, p.y_a, p.y_b, 1.0, p.rab, p.r, p.grad);
+                *drho_a += d * p.vol_b;
+                *drho_b -= d * p.arrays.vol[p.a];
+            }
             fn names(&self, out: &mut Vec<&'static str>) {
                 out.push(<$t as DiffusionTerm>::NAME);
             }
@@ -155,6 +170,8 @@ diffusion_pair_term!(MolteniColagrossi, Fourtakas);
 impl PairTerm for NoDiffusion {
     #[inline(always)]
     fn add(&self, _: &Pair, _: &mut f64, _: &mut DVec2) {}
+    #[inline(always)]
+    fn add_pair(&self, _: &Pair, _: &mut f64, _: &mut DVec2, _: &mut f64, _: &mut DVec2) {}
     fn names(&self, _: &mut Vec<&'static str>) {}
 }
 

@@ -48,6 +48,32 @@ pub struct Pair<'a> {
     pub fluid_b: f64,
 }
 
+impl Pair<'_> {
+    /// The same pair seen from b, for a pair of two fluid particles (their `visc_dv` is zero,
+    /// so u_ba = −u_ab): what the loop would build with b as the particle whose rates are summed.
+    #[inline(always)]
+    pub fn swapped(&self) -> Self {
+        let arr = self.arrays;
+        Pair {
+            arrays: arr,
+            a: self.b,
+            b: self.a,
+            rab: -self.rab,
+            r: self.r,
+            grad: -self.grad,
+            rho_a: self.rho_b,
+            rho_b: self.rho_a,
+            m_b: arr.mass[self.a],
+            vol_b: arr.vol[self.a],
+            y_a: self.y_b,
+            y_b: self.y_a,
+            uab: -self.uab,
+            shear: self.shear,
+            fluid_b: arr.fluid_mask[self.a],
+        }
+    }
+}
+
 /// A contribution of each neighbour pair to dρ_a/dt and du_a/dt.
 pub trait PairTerm: Clone + Send + Sync + 'static {
     /// Whether the loop adds its own continuity and pressure terms; a term that brings its own
@@ -59,6 +85,22 @@ pub trait PairTerm: Clone + Send + Sync + 'static {
     /// Adds the term of pair `p` to `drho` (kg/m³/s) and `acc` (m/s²). The sums run in slot
     /// order, term after term, so results are bit-identical across thread counts.
     fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2);
+    /// Adds the term of a pair of two fluid particles to both: to a's rates as [`add`](Self::add)
+    /// does, and to b's what `add` would give for the pair seen from b. The loop that visits each
+    /// pair once calls it. By default `add` runs twice (correct for any term); a term whose two
+    /// halves share work (an antisymmetric force, a symmetric diffusion) overrides it.
+    #[inline(always)]
+    fn add_pair(
+        &self,
+        p: &Pair,
+        drho_a: &mut f64,
+        acc_a: &mut DVec2,
+        drho_b: &mut f64,
+        acc_b: &mut DVec2,
+    ) {
+        self.add(p, drho_a, acc_a);
+        self.add(&p.swapped(), drho_b, acc_b);
+    }
     /// The names of the terms, for the plan.
     fn names(&self, out: &mut Vec<&'static str>);
 }
@@ -67,6 +109,8 @@ pub trait PairTerm: Clone + Send + Sync + 'static {
 impl PairTerm for () {
     #[inline(always)]
     fn add(&self, _: &Pair, _: &mut f64, _: &mut DVec2) {}
+    #[inline(always)]
+    fn add_pair(&self, _: &Pair, _: &mut f64, _: &mut DVec2, _: &mut f64, _: &mut DVec2) {}
     fn names(&self, _: &mut Vec<&'static str>) {}
 }
 
@@ -81,6 +125,18 @@ impl<A: PairTerm, B: PairTerm> PairTerm for (A, B) {
     fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2) {
         self.0.add(p, drho, acc);
         self.1.add(p, drho, acc);
+    }
+    #[inline(always)]
+    fn add_pair(
+        &self,
+        p: &Pair,
+        drho_a: &mut f64,
+        acc_a: &mut DVec2,
+        drho_b: &mut f64,
+        acc_b: &mut DVec2,
+    ) {
+        self.0.add_pair(p, drho_a, acc_a, drho_b, acc_b);
+        self.1.add_pair(p, drho_a, acc_a, drho_b, acc_b);
     }
     fn names(&self, out: &mut Vec<&'static str>) {
         self.0.names(out);

@@ -35,6 +35,18 @@ impl Default for NeighbourMode {
     }
 }
 
+/// How the pair pass visits the pairs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum PairSums {
+    /// Each pair once, both particles' rates from it (Newton's third law), while the neighbour
+    /// lists are valid; row by row otherwise (cells mode, particles spawned since the build).
+    #[default]
+    Once,
+    /// Every particle sums its own row: each pair is evaluated twice. The sums then run in the
+    /// order of the separate density and momentum loops, bit for bit.
+    PerRow,
+}
+
 /// The default skin as a fraction of the support; measured in docs/PERFORMANCE.md.
 pub const DEFAULT_SKIN: f64 = 0.15;
 
@@ -54,6 +66,8 @@ pub struct NeighbourLists {
     words: Vec<u64>,
     /// Positions at the build, by slot.
     pos_build: Vec<DVec2>,
+    /// The largest b − a over every non-ghost particle a and candidate b of its list.
+    span: usize,
     /// Rebuilds (sorts) so far.
     pub rebuilds: u64,
     /// Refreshes that kept the lists.
@@ -114,6 +128,8 @@ pub struct SolverArrays {
     pub mode: NeighbourMode,
     /// The neighbour lists of [`NeighbourMode::Lists`].
     pub lists: NeighbourLists,
+    /// How the pair pass visits the pairs.
+    pub pair_sums: PairSums,
     /// How far, m, a system may move particles between the neighbour refresh and the first
     /// stage (the particle shifting's limit), so the lists kept are still exact; 0 without one.
     pub move_allowance: f64,
@@ -226,7 +242,28 @@ impl SolverArrays {
     /// Calls `f(b, r_ab, |r_ab|)` for every particle b within `radius` of slot `a` (a included),
     /// in increasing slot order.
     #[inline(always)]
-    pub fn for_each_neighbour(&self, a: usize, radius: f64, mut f: impl FnMut(usize, DVec2, f64)) {
+    pub fn for_each_neighbour(&self, a: usize, radius: f64, f: impl FnMut(usize, DVec2, f64)) {
+        self.walk::<false>(a, radius, f);
+    }
+
+    /// Like [`for_each_neighbour`](Self::for_each_neighbour), but only the neighbours whose pair
+    /// with `a` is `a`'s to evaluate when each pair is visited once: b above a in slot order, and
+    /// every ghost (ghosts have no list and are never `a`).
+    #[inline(always)]
+    pub fn for_each_half_neighbour(&self, a: usize, radius: f64, f: impl FnMut(usize, DVec2, f64)) {
+        self.walk::<true>(a, radius, f);
+    }
+
+    /// The largest slot distance b − a of a pair its row visits, when the lists are valid for
+    /// `radius` (then every non-ghost row reads its list); `None` otherwise.
+    pub fn half_pair_span(&self, radius: f64) -> Option<usize> {
+        let l = &self.lists;
+        (radius <= l.radius && l.word_start.len() == self.len() + 1).then_some(l.span)
+    }
+
+    /// The neighbour walk of both visits.
+    #[inline(always)]
+    fn walk<const HALF: bool>(&self, a: usize, radius: f64, mut f: impl FnMut(usize, DVec2, f64)) {
         let pa = self.pos[a];
         let r2max = radius * radius;
         let l = &self.lists;
@@ -247,6 +284,7 @@ impl SolverArrays {
             );
             (self.grid.candidates(pa), 0)
         };
+        debug_assert!(listed || !HALF, "the half walk needs the lists");
         for range in block {
             let mut base = range.start;
             while base < range.end {
@@ -260,6 +298,10 @@ impl SolverArrays {
                 while m != 0 {
                     let b = base + m.trailing_zeros() as usize;
                     m &= m - 1;
+                    // (Masking whole words by slot and a ghost bit set measured no faster.)
+                    if HALF && b <= a && self.kind[b] != Kind::Ghost {
+                        continue;
+                    }
                     let rab = pa - self.pos[b];
                     let r2 = rab.length_squared();
                     if r2 < r2max {
@@ -383,10 +425,14 @@ impl SolverArrays {
         l.word_start.clear();
         l.word_start.reserve(n + 1);
         let mut total = 0usize;
+        l.span = 0;
         l.word_start.push(0);
         for a in 0..n {
             if self.kind[a] != Kind::Ghost {
                 let block = self.grid.block_ranges(self.grid.stencil_cell(self.pos[a]));
+                for r in block.iter() {
+                    l.span = l.span.max(r.end.saturating_sub(a + 1));
+                }
                 total += block.into_iter().map(|r| words_for(r.len())).sum::<usize>();
             }
             l.word_start.push(total as u32);

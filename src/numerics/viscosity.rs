@@ -170,6 +170,21 @@ macro_rules! viscous_pair_term {
             fn add(&self, p: &Pair, _: &mut f64, acc: &mut DVec2) {
                 *acc += self.pair(p.m_b, p.rho_a, p.rho_b, p.uab, p.rab, p.r, p.grad, p.shear);
             }
+            /// Each term is m_b times a part antisymmetric in (a, b): computed once, b's half
+            /// is −m_a times it.
+            #[inline(always)]
+            fn add_pair(
+                &self,
+                p: &Pair,
+                _: &mut f64,
+                acc_a: &mut DVec2,
+                _: &mut f64,
+                acc_b: &mut DVec2,
+            ) {
+                let f = self.pair(1.0, p.rho_a, p.rho_b, p.uab, p.rab, p.r, p.grad, p.shear);
+                *acc_a += f * p.m_b;
+                *acc_b -= f * p.arrays.mass[p.a];
+            }
             fn names(&self, out: &mut Vec<&'static str>) {
                 out.push(<$t as ViscousTerm>::NAME);
             }
@@ -183,5 +198,7 @@ viscous_pair_term!(PaperLaminar, Morris, Artificial);
 impl PairTerm for Inviscid {
     #[inline(always)]
     fn add(&self, _: &Pair, _: &mut f64, _: &mut DVec2) {}
+    #[inline(always)]
+    fn add_pair(&self, _: &Pair, _: &mut f64, _: &mut DVec2, _: &mut f64, _: &mut DVec2) {}
     fn names(&self, _: &mut Vec<&'static str>) {}
 }

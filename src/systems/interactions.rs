@@ -2,7 +2,9 @@
 //! diffusion) and du/dt (momentum, eq. 11: pressure, viscosity, gravity) in one walk over the
 //! neighbour pairs, so the walk, |r_ab| and ∇W are computed once per pair instead of twice.
 //!
-//! The loop adds continuity and pressure, then the scene's [`PairTerm`]s in order (its δ-SPH
+//! By default ([`PairSums::Once`]) each pair is visited once for both particles
+//! (`half_pairs.rs`). Row by row ([`PairSums::PerRow`], and whenever the lists are not valid) the
+//! loop adds continuity and pressure, then the scene's [`PairTerm`]s in order (its δ-SPH
 //! diffusion, its viscosity, a user's terms): with the built-in terms the sums are those of the
 //! density system followed by the momentum system, term by term and in the same order, so the
 //! results agree bit for bit (tests/systems.rs checks it). Nothing
@@ -21,8 +23,9 @@ use crate::ecs::resources::SimParams;
 use crate::numerics::diffusion::NoDiffusion;
 use crate::numerics::kernels::Kernel;
 use crate::numerics::pair_term::{Pair, PairTerm};
-use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+use crate::numerics::solver_arrays::{PAR_MIN_LEN, PairSums, SolverArrays};
 use crate::systems::density::{continuity_rate, fill_volumes};
+use crate::systems::half_pairs::half_rates;
 use crate::systems::momentum::{fill_pressure_factors, no_slip_ready};
 
 /// The pair terms of a scene's interaction loop, built once.
@@ -107,6 +110,13 @@ fn rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
     let mut drho = std::mem::take(&mut arrays.drho);
     let mut acc = std::mem::take(&mut arrays.acc);
     let a = &*arrays;
+    let once = a.pair_sums == PairSums::Once;
+    if let Some(span) = a.half_pair_span(kernel.support()).filter(|_| once) {
+        half_rates::<K, T, NO_SLIP>(a, &kernel, terms, params.gravity, span, &mut drho, &mut acc);
+        arrays.drho = drho;
+        arrays.acc = acc;
+        return;
+    }
     drho.par_iter_mut()
         .zip(acc.par_iter_mut())
         .enumerate()

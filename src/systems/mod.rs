@@ -4,6 +4,7 @@ pub mod density;
 pub mod free_surface;
 pub mod gauges;
 pub mod ghosts;
+pub mod half_pairs;
 pub mod health;
 pub mod integrate;
 pub mod interactions;

@@ -1,0 +1,157 @@
+//! The pair pass with each pair visited once (Newton's third law): the walk, |r_ab|, ∇W, the
+//! continuity and pressure terms and every [`PairTerm::add_pair`] serve both particles, so the
+//! pass does about half the pair work of the row-by-row loop in `interactions.rs`.
+//!
+//! Determinism: particle a's row visits the pairs (a, b) with b above a (and every ghost, which
+//! has no row). Writes to b land at most `span` slots above a (the lists' largest reach, the
+//! arrays being cell-sorted), so the slots are cut into blocks of at least `span + 1`: blocks
+//! 0, 2, 4, … run in parallel (each writes only itself and the next block), then blocks 1, 3, ….
+//! Blocks depend on the particles only, never on the thread count, and within a block rows run in
+//! slot order, so every sum is added in one fixed order: bit-identical on any number of threads.
+//! The order differs from the row-by-row loop's, so the two agree to rounding, not bit for bit.
+
+use glam::DVec2;
+use rayon::prelude::*;
+
+use crate::ecs::components::Kind;
+use crate::numerics::kernels::Kernel;
+use crate::numerics::pair_term::{Pair, PairTerm};
+use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+
+/// The smallest block, in slots: smaller blocks would only add tasks.
+const MIN_BLOCK: usize = 1024;
+
+/// Fills `drho` and `acc` (one entry per slot) as the row-by-row loop does, visiting each pair
+/// once; `span` is [`SolverArrays::half_pair_span`].
+pub(crate) fn half_rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
+    a: &SolverArrays,
+    kernel: &K,
+    terms: &T,
+    gravity: DVec2,
+    span: usize,
+    drho: &mut [f64],
+    acc: &mut [DVec2],
+) {
+    let n = a.len();
+    drho.fill(0.0);
+    acc.fill(DVec2::ZERO);
+    let block = (span + 1).max(MIN_BLOCK);
+    for phase in 0..2 {
+        let start = (phase * block).min(n);
+        let work = |(k, (d, u)): (usize, (&mut [f64], &mut [DVec2]))| {
+            let lo = start + 2 * block * k;
+            for i in lo..(lo + block).min(n) {
+                half_row::<K, T, NO_SLIP>(a, kernel, terms, i, lo, d, u);
+            }
+        };
+        let (d, u) = (&mut drho[start..], &mut acc[start..]);
+        if n >= PAR_MIN_LEN && d.len() > 2 * block {
+            let chunks = d.par_chunks_mut(2 * block).zip(u.par_chunks_mut(2 * block));
+            chunks.enumerate().for_each(work);
+        } else {
+            let chunks = d.chunks_mut(2 * block).zip(u.chunks_mut(2 * block));
+            chunks.enumerate().for_each(work);
+        }
+    }
+    for (u, k) in acc.iter_mut().zip(&a.kind) {
+        if *k == Kind::Fluid {
+            *u += gravity;
+        }
+    }
+}
+
+/// Adds the pairs of row `i` to the rates of both particles; `d` and `u` start at slot `lo`.
+#[inline(always)]
+fn half_row<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
+    a: &SolverArrays,
+    kernel: &K,
+    terms: &T,
+    i: usize,
+    lo: usize,
+    d: &mut [f64],
+    u: &mut [DVec2],
+) {
+    let ki = a.kind[i];
+    if ki == Kind::Ghost {
+        return;
+    }
+    let n = a.len();
+    let (pos, vel, mass, kind) = (&a.pos[..n], &a.vel[..n], &a.mass[..n], &a.kind[..n]);
+    let (rho, vol, p_rho2) = (&a.rho[..n], &a.vol[..n], &a.p_rho2[..n]);
+    let visc_dv = if NO_SLIP { &a.visc_dv[..n] } else { &[][..] };
+    let (ui, m_i, p_i) = (vel[i], mass[i], p_rho2[i]);
+    let (mut d_i, mut acc_i) = (0.0, DVec2::ZERO);
+    a.for_each_half_neighbour(i, kernel.support(), |j, rij, r| {
+        let grad = kernel.grad(rij, r);
+        let (kj, m_j, jl) = (kind[j], mass[j], j.wrapping_sub(lo));
+        let uij = ui - vel[j];
+        let cont = uij.dot(grad);
+        // The pair as the fluid particle of it sees it; `a` stays i unless only j is fluid.
+        let pair = |a_: usize, b_: usize, rab: DVec2, grad: DVec2, uab: DVec2| Pair {
+            arrays: a,
+            a: a_,
+            b: b_,
+            rab,
+            r,
+            grad,
+            rho_a: rho[a_],
+            rho_b: rho[b_],
+            m_b: mass[b_],
+            vol_b: vol[b_],
+            y_a: pos[a_].y,
+            y_b: pos[b_].y,
+            uab: if NO_SLIP { uab - visc_dv[b_] } else { uab },
+            shear: if NO_SLIP { 1.0 } else { a.fluid_mask[b_] },
+            fluid_b: a.fluid_mask[b_],
+        };
+        match (ki, kj) {
+            (Kind::Fluid, Kind::Fluid) => {
+                // j's half is summed here and stored once: one read-modify-write per pair.
+                let (mut d_j, mut acc_j) = (0.0, DVec2::ZERO);
+                if T::BASE {
+                    d_i += m_j * cont;
+                    d_j += m_i * cont;
+                    let pp = p_i + p_rho2[j];
+                    acc_i -= grad * (m_j * pp);
+                    acc_j += grad * (m_i * pp);
+                }
+                let p = pair(i, j, rij, grad, uij);
+                terms.add_pair(&p, &mut d_i, &mut acc_i, &mut d_j, &mut acc_j);
+                d[jl] += d_j;
+                u[jl] += acc_j;
+            }
+            (Kind::Fluid, _) => {
+                if T::BASE {
+                    d_i += m_j * cont;
+                    acc_i -= grad * (m_j * (p_i + p_rho2[j]));
+                }
+                terms.add(&pair(i, j, rij, grad, uij), &mut d_i, &mut acc_i);
+                if kj == Kind::Wall {
+                    d[jl] += m_i * cont;
+                }
+            }
+            (_, Kind::Fluid) => {
+                // A wall row meets a fluid particle: j's rates as its own row would sum them.
+                let (mut d_j, mut acc_j) = (0.0, DVec2::ZERO);
+                if T::BASE {
+                    d_j += m_i * cont;
+                    acc_j += grad * (m_i * (p_rho2[j] + p_i));
+                }
+                let p = pair(j, i, -rij, -grad, -uij);
+                terms.add(&p, &mut d_j, &mut acc_j);
+                d[jl] += d_j;
+                u[jl] += acc_j;
+                d_i += m_j * cont;
+            }
+            (_, kj) => {
+                // Walls' continuity (diffusion is between fluid particles only); ghosts get none.
+                d_i += m_j * cont;
+                if kj == Kind::Wall {
+                    d[jl] += m_i * cont;
+                }
+            }
+        }
+    });
+    d[i - lo] += d_i;
+    u[i - lo] += acc_i;
+}
