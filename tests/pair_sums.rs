@@ -9,7 +9,7 @@ use sph_ecs::numerics::kernel_correction::Plain;
 use sph_ecs::numerics::kernels::{CubicSpline, Kernel, WendlandC2};
 use sph_ecs::numerics::pair_term::{Pair, PairTerm};
 use sph_ecs::numerics::riemann::Riemann;
-use sph_ecs::numerics::solver_arrays::{PairSums, SolverArrays};
+use sph_ecs::numerics::solver_arrays::{NeighbourMode, PairSums, SolverArrays};
 use sph_ecs::numerics::viscosity::{Artificial, Morris, PaperLaminar, ViscousTerm};
 use sph_ecs::systems::interactions::interactions_stage;
 use sph_ecs::systems::{density, free_surface, ghosts};
@@ -139,4 +139,25 @@ fn each_pair_once_is_bit_identical_on_one_two_and_three_threads() {
         assert_eq!(one.acc, other.acc, "du/dt on {threads} threads");
     }
     agree::<CubicSpline, _>(&a, &p, &terms, "fine dam break");
+}
+
+#[test]
+fn the_plan_says_how_the_pairs_are_summed() {
+    let mut sim = TinyWorld::from_scene(&TinyWorld::scene(&[])).into_simulation();
+    assert!(
+        sim.plan().contains("pair sums: each pair once"),
+        "{}",
+        sim.plan()
+    );
+    sim.world.resource_mut::<SolverArrays>().mode = NeighbourMode::Cells;
+    let cells = sim.plan();
+    assert!(
+        cells.contains("pair sums: row by row (the cells mode"),
+        "{cells}"
+    );
+    sim.world.resource_mut::<SolverArrays>().pair_sums = PairSums::PerRow;
+    assert!(
+        sim.plan()
+            .contains("pair sums: row by row (each pair twice")
+    );
 }

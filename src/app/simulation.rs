@@ -10,6 +10,7 @@ use crate::ecs::resources::{
     ComponentSync, Features, Integrator, SceneFeatures, SetupInfo, SimClock, SimParams,
 };
 use crate::ecs::sets::SphStep;
+use crate::numerics::solver_arrays::{NeighbourMode, PairSums, SolverArrays};
 use crate::output::Snapshot;
 use crate::scene::Scene;
 use crate::systems::writeback::force_writeback;
@@ -95,6 +96,17 @@ impl Simulation {
                 format!("(component-level systems: {})", users.join(", "))
             };
             format!("components: written back and gathered every step {why}\n")
+        });
+        let arrays = self.world.get_resource::<SolverArrays>();
+        s.push_str(match arrays.map(|a| (a.pair_sums, a.mode)) {
+            Some((PairSums::Once, NeighbourMode::Lists { .. })) => {
+                "pair sums: each pair once for both particles (Newton's third law) while the \
+                 neighbour lists are valid, row by row otherwise\n"
+            }
+            Some((PairSums::Once, NeighbourMode::Cells)) => {
+                "pair sums: row by row (the cells mode keeps no lists to split the pairs by)\n"
+            }
+            _ => "pair sums: row by row (each pair twice, in the separate loops' order)\n",
         });
         s
     }
