@@ -113,6 +113,29 @@ fn each_pair_once_gives_the_per_row_rates_for_every_term() {
 }
 
 #[test]
+fn each_pair_once_gives_the_per_row_rates_in_a_periodic_box() {
+    // Periodic images are fluid slots without an entity: their pairs count for the real
+    // particle beside them, whichever of the two rows visits the pair.
+    let mut sim = TinyWorld::from_scene(&TinyWorld::periodic_box_scene(&[])).into_simulation();
+    sim.step().expect("healthy");
+    let mut p = sim.world.resource::<SimParams>().clone();
+    (p.delta, p.alpha, p.viscosity) = (0.1, 0.02, 1e-3);
+    let mut a = sim.world.resource::<SolverArrays>().clone();
+    assert!(a.entity.iter().any(|e| *e == bevy_ecs::entity::Entity::PLACEHOLDER));
+    // A shear wave and a density ripple, periodic over the 0.2 m box, so images match sources.
+    let k = std::f64::consts::TAU / 0.2;
+    for i in 0..a.len() {
+        let x = a.pos[i];
+        a.vel[i] = DVec2::new(0.1 * (k * x.y).sin(), 0.05 * (k * x.x).cos());
+        a.rho[i] = 1000.0 * (1.0 + 1e-3 * (k * (x.x + x.y)).sin());
+    }
+    let mc = (MolteniColagrossi::new(&p), Morris::new(&p));
+    agree::<WendlandC2, _>(&a, &p, &(mc, ()), "periodic Molteni-Colagrossi / Morris");
+    let riemann = Riemann::<Plain>::new::<WendlandC2>(&p);
+    agree::<WendlandC2, _>(&a, &p, &(riemann, ()), "periodic Riemann");
+}
+
+#[test]
 fn each_pair_once_is_bit_identical_on_one_two_and_three_threads() {
     // Fine enough for several blocks of slots, so both phases split across threads.
     let (a, p) = moving_state(&["spacing=0.0005", "time_step=1e-5"], 150);
