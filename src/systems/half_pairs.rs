@@ -76,9 +76,7 @@ fn half_row<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
         return;
     }
     let n = a.len();
-    let (pos, vel, mass, kind) = (&a.pos[..n], &a.vel[..n], &a.mass[..n], &a.kind[..n]);
-    let (rho, vol, p_rho2) = (&a.rho[..n], &a.vol[..n], &a.p_rho2[..n]);
-    let visc_dv = if NO_SLIP { &a.visc_dv[..n] } else { &[][..] };
+    let (vel, mass, kind, p_rho2) = (&a.vel[..n], &a.mass[..n], &a.kind[..n], &a.p_rho2[..n]);
     let (ui, m_i, p_i) = (vel[i], mass[i], p_rho2[i]);
     let (mut d_i, mut acc_i) = (0.0, DVec2::ZERO);
     a.for_each_half_neighbour(i, kernel.support(), |j, rij, r| {
@@ -86,24 +84,9 @@ fn half_row<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
         let (kj, m_j, jl) = (kind[j], mass[j], j.wrapping_sub(lo));
         let uij = ui - vel[j];
         let cont = uij.dot(grad);
-        // The pair as the fluid particle of it sees it; `a` stays i unless only j is fluid.
-        let pair = |a_: usize, b_: usize, rab: DVec2, grad: DVec2, uab: DVec2| Pair {
-            arrays: a,
-            a: a_,
-            b: b_,
-            rab,
-            r,
-            grad,
-            rho_a: rho[a_],
-            rho_b: rho[b_],
-            m_b: mass[b_],
-            vol_b: vol[b_],
-            y_a: pos[a_].y,
-            y_b: pos[b_].y,
-            uab: if NO_SLIP { uab - visc_dv[b_] } else { uab },
-            shear: if NO_SLIP { 1.0 } else { a.fluid_mask[b_] },
-            fluid_b: a.fluid_mask[b_],
-        };
+        // The pair as its fluid particle sees it: i, unless only j is fluid.
+        let pair =
+            |a_, b_, rab, grad, uab| pair_seen_from::<NO_SLIP>(a, (a_, b_), rab, r, grad, uab);
         match (ki, kj) {
             (Kind::Fluid, Kind::Fluid) => {
                 // j's half is summed here and stored once: one read-modify-write per pair.
@@ -154,4 +137,42 @@ fn half_row<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
     });
     d[i - lo] += d_i;
     u[i - lo] += acc_i;
+}
+
+/// The [`Pair`] of slots `(a_, b_)` with a_ fluid, as the row-by-row loop builds it.
+#[inline(always)]
+fn pair_seen_from<const NO_SLIP: bool>(
+    arrays: &SolverArrays,
+    (a_, b_): (usize, usize),
+    rab: DVec2,
+    r: f64,
+    grad: DVec2,
+    uab: DVec2,
+) -> Pair<'_> {
+    // Slices of one length, so one bounds check per index serves every array.
+    let n = arrays.len();
+    let (rho, pos, mask) = (&arrays.rho[..n], &arrays.pos[..n], &arrays.fluid_mask[..n]);
+    let (mass, vol) = (&arrays.mass[..n], &arrays.vol[..n]);
+    Pair {
+        arrays,
+        a: a_,
+        b: b_,
+        rab,
+        r,
+        grad,
+        rho_a: rho[a_],
+        rho_b: rho[b_],
+        m_b: mass[b_],
+        vol_b: vol[b_],
+        y_a: pos[a_].y,
+        y_b: pos[b_].y,
+        // Slip walls exert no shear; no-slip walls add their ghost velocity to the viscous u_ab.
+        uab: if NO_SLIP {
+            uab - arrays.visc_dv[b_]
+        } else {
+            uab
+        },
+        shear: if NO_SLIP { 1.0 } else { mask[b_] },
+        fluid_b: mask[b_],
+    }
 }
