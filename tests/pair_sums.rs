@@ -121,11 +121,7 @@ fn each_pair_once_gives_the_per_row_rates_in_a_periodic_box() {
     let mut p = sim.world.resource::<SimParams>().clone();
     (p.delta, p.alpha, p.viscosity) = (0.1, 0.02, 1e-3);
     let mut a = sim.world.resource::<SolverArrays>().clone();
-    assert!(
-        a.entity
-            .iter()
-            .any(|e| *e == bevy_ecs::entity::Entity::PLACEHOLDER)
-    );
+    assert!(a.entity.contains(&bevy_ecs::entity::Entity::PLACEHOLDER));
     // A shear wave and a density ripple, periodic over the 0.2 m box, so images match sources.
     let k = std::f64::consts::TAU / 0.2;
     for i in 0..a.len() {
