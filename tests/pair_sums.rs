@@ -3,15 +3,20 @@
 //! terms and for a term that keeps the default `add_pair`, and bit-identical on 1, 2 and 3 threads.
 
 use glam::DVec2;
+use sph_ecs::ecs::components::Kind;
 use sph_ecs::ecs::resources::SimParams;
+use sph_ecs::numerics::corrected::CorrectedGradient;
 use sph_ecs::numerics::diffusion::{DiffusionTerm, Fourtakas, MolteniColagrossi, NoDiffusion};
 use sph_ecs::numerics::kernel_correction::Plain;
 use sph_ecs::numerics::kernels::{CubicSpline, Kernel, WendlandC2};
+use sph_ecs::numerics::lattice_gradient::LatticeGradient;
 use sph_ecs::numerics::pair_term::{Pair, PairTerm};
 use sph_ecs::numerics::riemann::Riemann;
 use sph_ecs::numerics::solver_arrays::{NeighbourMode, PairSums, SolverArrays};
 use sph_ecs::numerics::viscosity::{Artificial, Morris, PaperLaminar, ViscousTerm};
+use sph_ecs::numerics::wall_viscosity::MorrisWalls;
 use sph_ecs::systems::interactions::interactions_stage;
+use sph_ecs::systems::kernel_correction::kernel_correction_stage;
 use sph_ecs::systems::{density, free_surface, ghosts};
 use sph_ecs::testing::TinyWorld;
 
@@ -83,14 +88,15 @@ fn agree<K: Kernel, T: PairTerm>(a: &SolverArrays, p: &SimParams, terms: &T, nam
 }
 
 /// A term that is not antisymmetric (it reads a's own density), so only the default
-/// `add_pair` (two calls of `add`) gets b's half right.
+/// `add_pair` (two calls of `add`) gets b's half right; and not zero for a particle with
+/// itself (the m_b push), which the row loop visits.
 #[derive(Clone)]
 struct Lopsided;
 
 impl PairTerm for Lopsided {
     fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2) {
         *drho += 1e-3 * p.fluid_b * p.vol_b * p.rho_a * p.grad.dot(p.rab);
-        *acc += p.grad * (1e-9 * p.m_b * p.rho_a);
+        *acc += p.grad * (1e-9 * p.m_b * p.rho_a) + DVec2::X * (1e-3 * p.m_b);
     }
     fn names(&self, out: &mut Vec<&'static str>) {
         out.push("lopsided");
@@ -107,9 +113,27 @@ fn each_pair_once_gives_the_per_row_rates_for_every_term() {
     agree::<WendlandC2, _>(&a, &p, &(mc, ()), "Molteni-Colagrossi / Morris");
     let riemann = Riemann::<Plain>::new::<WendlandC2>(&p);
     agree::<WendlandC2, _>(&a, &p, &(riemann, Lopsided), "Riemann + lopsided");
+    let lg = (
+        LatticeGradient::new::<WendlandC2>(&p),
+        MorrisWalls::new::<WendlandC2>(&p, 6.0),
+    );
+    agree::<WendlandC2, _>(&a, &p, &(lg, ()), "lattice gradient / Morris walls");
+    let mut corrected = a.clone();
+    kernel_correction_stage::<WendlandC2>(&mut corrected, &p, None);
+    let cg = (CorrectedGradient, Artificial::new(&p));
+    agree::<WendlandC2, _>(&corrected, &p, &(cg, ()), "corrected gradient / artificial");
+    // No-slip walls: each wall particle's extra viscous velocity (as `no_slip_stage` fills it)
+    // enters the fluid's u_ab; a made-up field, zero on the fluid as there.
     p.no_slip = 1.0;
+    let mut ns_state = a.clone();
+    ns_state.visc_dv = (0..a.len())
+        .map(|i| match a.kind[i] {
+            Kind::Wall => DVec2::new(0.3 * (40.0 * a.pos[i].y).sin(), 0.1),
+            _ => DVec2::ZERO,
+        })
+        .collect();
     let ns = (Fourtakas::new(&p), Morris::new(&p));
-    agree::<WendlandC2, _>(&a, &p, &(ns, ()), "no-slip Fourtakas / Morris");
+    agree::<WendlandC2, _>(&ns_state, &p, &(ns, ()), "no-slip Fourtakas / Morris");
 }
 
 #[test]

@@ -12,6 +12,8 @@ use crate::numerics::pair_term::{Pair, PairTerm};
 pub struct CorrectedGradient;
 
 impl PairTerm for CorrectedGradient {
+    // Every part is a multiple of ∇W (or u_ab), zero for a particle with itself.
+    const ZERO_AT_SELF: bool = true;
     const BASE: bool = false;
     #[inline(always)]
     fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2) {

@@ -137,6 +137,8 @@ impl DiffusionTerm for Fourtakas {
 macro_rules! diffusion_pair_term {
     ($($t:ty),*) => {$(
         impl PairTerm for $t {
+            // Every part is a multiple of ∇W, zero at r = 0.
+            const ZERO_AT_SELF: bool = true;
             #[inline(always)]
             fn add(&self, p: &Pair, drho: &mut f64, _: &mut DVec2) {
                 *drho += p.fluid_b
@@ -168,6 +170,8 @@ diffusion_pair_term!(MolteniColagrossi, Fourtakas);
 
 /// The plain continuity equation adds nothing.
 impl PairTerm for NoDiffusion {
+    // Every part is a multiple of ∇W (or u_ab), zero for a particle with itself.
+    const ZERO_AT_SELF: bool = true;
     #[inline(always)]
     fn add(&self, _: &Pair, _: &mut f64, _: &mut DVec2) {}
     #[inline(always)]

@@ -36,6 +36,8 @@ impl LatticeGradient {
 }
 
 impl PairTerm for LatticeGradient {
+    // Every part is a multiple of ∇W (or u_ab), zero for a particle with itself.
+    const ZERO_AT_SELF: bool = true;
     #[inline(always)]
     fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2) {
         let a = p.arrays;

@@ -48,7 +48,46 @@ pub struct Pair<'a> {
     pub fluid_b: f64,
 }
 
-impl Pair<'_> {
+impl<'a> Pair<'a> {
+    /// The pair of slots `(a, b)`, a fluid, from its geometry and u_a − u_b, as both pair loops
+    /// build it; `NO_SLIP` when the walls are no-slip and `visc_dv` is filled.
+    #[inline(always)]
+    pub fn between<const NO_SLIP: bool>(
+        arrays: &'a SolverArrays,
+        (a, b): (usize, usize),
+        rab: DVec2,
+        r: f64,
+        grad: DVec2,
+        uab: DVec2,
+    ) -> Self {
+        // Slices of one length, so one bounds check per index serves every array.
+        let n = arrays.len();
+        let (rho, pos, mask) = (&arrays.rho[..n], &arrays.pos[..n], &arrays.fluid_mask[..n]);
+        let (mass, vol) = (&arrays.mass[..n], &arrays.vol[..n]);
+        Pair {
+            arrays,
+            a,
+            b,
+            rab,
+            r,
+            grad,
+            rho_a: rho[a],
+            rho_b: rho[b],
+            m_b: mass[b],
+            vol_b: vol[b],
+            y_a: pos[a].y,
+            y_b: pos[b].y,
+            // Slip walls exert no shear; no-slip walls add their ghost velocity to u_ab.
+            uab: if NO_SLIP {
+                uab - arrays.visc_dv[..n][b]
+            } else {
+                uab
+            },
+            shear: if NO_SLIP { 1.0 } else { mask[b] },
+            fluid_b: mask[b],
+        }
+    }
+
     /// The same pair seen from b, for a pair of two fluid particles (their `visc_dv` is zero,
     /// so u_ba = −u_ab): what the loop would build with b as the particle whose rates are summed.
     #[inline(always)]
@@ -79,11 +118,15 @@ pub trait PairTerm: Clone + Send + Sync + 'static {
     /// Whether the loop adds its own continuity and pressure terms; a term that brings its own
     /// (and so replaces them) sets this false. A constant, so the loop has no branch for it.
     const BASE: bool = true;
+    /// Whether the term adds nothing for a particle paired with itself (r = 0, ∇W = 0), which
+    /// the row-by-row loop visits; the loop that visits each pair once then leaves that pair
+    /// out. False by default, and that loop calls `add` once for it.
+    const ZERO_AT_SELF: bool = false;
     /// Resolves what depends on the scene (spacing, gravity, depth, …), once per world before
     /// the first step; the app calls it on its copy of the term. Nothing to do by default.
     fn init(&mut self, _params: &SimParams) {}
-    /// Adds the term of pair `p` to `drho` (kg/m³/s) and `acc` (m/s²). The sums run in slot
-    /// order, term after term, so results are bit-identical across thread counts.
+    /// Adds the term of pair `p` to `drho` (kg/m³/s) and `acc` (m/s²). The sums run in a fixed
+    /// order (slot order row by row), so results are bit-identical across thread counts.
     fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2);
     /// Adds the term of a pair of two fluid particles to both: to a's rates as [`add`](Self::add)
     /// does, and to b's what `add` would give for the pair seen from b. The loop that visits each
@@ -107,6 +150,7 @@ pub trait PairTerm: Clone + Send + Sync + 'static {
 
 /// No term.
 impl PairTerm for () {
+    const ZERO_AT_SELF: bool = true;
     #[inline(always)]
     fn add(&self, _: &Pair, _: &mut f64, _: &mut DVec2) {}
     #[inline(always)]
@@ -117,6 +161,7 @@ impl PairTerm for () {
 /// Two terms, the first added first.
 impl<A: PairTerm, B: PairTerm> PairTerm for (A, B) {
     const BASE: bool = A::BASE && B::BASE;
+    const ZERO_AT_SELF: bool = A::ZERO_AT_SELF && B::ZERO_AT_SELF;
     fn init(&mut self, params: &SimParams) {
         self.0.init(params);
         self.1.init(params);

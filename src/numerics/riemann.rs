@@ -59,6 +59,8 @@ impl<G: GradientCorrection> Riemann<G> {
 }
 
 impl<G: GradientCorrection> PairTerm for Riemann<G> {
+    // Every part is a multiple of ∇W (or u_ab), zero for a particle with itself.
+    const ZERO_AT_SELF: bool = true;
     const BASE: bool = false;
     #[inline(always)]
     fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2) {

@@ -39,7 +39,7 @@ impl Default for NeighbourMode {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum PairSums {
     /// Each pair once, both particles' rates from it (Newton's third law), while the neighbour
-    /// lists are valid; row by row otherwise (cells mode, particles spawned since the build).
+    /// lists are valid; row by row otherwise (cells mode, or before the first build).
     #[default]
     Once,
     /// Every particle sums its own row: each pair is evaluated twice. The sums then run in the

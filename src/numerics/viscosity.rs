@@ -166,6 +166,8 @@ impl ViscousTerm for Artificial {
 macro_rules! viscous_pair_term {
     ($($t:ty),*) => {$(
         impl PairTerm for $t {
+            // Every part is a multiple of ∇W, zero at r = 0.
+            const ZERO_AT_SELF: bool = true;
             #[inline(always)]
             fn add(&self, p: &Pair, _: &mut f64, acc: &mut DVec2) {
                 *acc += self.pair(p.m_b, p.rho_a, p.rho_b, p.uab, p.rab, p.r, p.grad, p.shear);
@@ -196,6 +198,8 @@ viscous_pair_term!(PaperLaminar, Morris, Artificial);
 
 /// No viscous term adds nothing.
 impl PairTerm for Inviscid {
+    // Every part is a multiple of ∇W (or u_ab), zero for a particle with itself.
+    const ZERO_AT_SELF: bool = true;
     #[inline(always)]
     fn add(&self, _: &Pair, _: &mut f64, _: &mut DVec2) {}
     #[inline(always)]

@@ -65,6 +65,8 @@ impl MorrisWalls {
 }
 
 impl PairTerm for MorrisWalls {
+    // Every part is a multiple of ∇W (or u_ab), zero for a particle with itself.
+    const ZERO_AT_SELF: bool = true;
     #[inline(always)]
     fn add(&self, p: &Pair, _: &mut f64, acc: &mut DVec2) {
         let uab = self.relative_velocity(p);

@@ -79,6 +79,12 @@ fn half_row<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
     let (vel, mass, kind, p_rho2) = (&a.vel[..n], &a.mass[..n], &a.kind[..n], &a.p_rho2[..n]);
     let (ui, m_i, p_i) = (vel[i], mass[i], p_rho2[i]);
     let (mut d_i, mut acc_i) = (0.0, DVec2::ZERO);
+    if !T::ZERO_AT_SELF && ki == Kind::Fluid {
+        // The row loop visits i itself; a term that is not zero there gets that pair too.
+        let g0 = kernel.grad(DVec2::ZERO, 0.0);
+        let p = Pair::between::<NO_SLIP>(a, (i, i), DVec2::ZERO, 0.0, g0, DVec2::ZERO);
+        terms.add(&p, &mut d_i, &mut acc_i);
+    }
     a.for_each_half_neighbour(i, kernel.support(), |j, rij, r| {
         let grad = kernel.grad(rij, r);
         let (kj, m_j, jl) = (kind[j], mass[j], j.wrapping_sub(lo));
@@ -86,7 +92,7 @@ fn half_row<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
         let cont = uij.dot(grad);
         // The pair as its fluid particle sees it: i, unless only j is fluid.
         let pair =
-            |a_, b_, rab, grad, uab| pair_seen_from::<NO_SLIP>(a, (a_, b_), rab, r, grad, uab);
+            |a_, b_, rab, grad, uab| Pair::between::<NO_SLIP>(a, (a_, b_), rab, r, grad, uab);
         match (ki, kj) {
             (Kind::Fluid, Kind::Fluid) => {
                 // j's half is summed here and stored once: one read-modify-write per pair.
@@ -137,42 +143,4 @@ fn half_row<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
     });
     d[i - lo] += d_i;
     u[i - lo] += acc_i;
-}
-
-/// The [`Pair`] of slots `(a_, b_)` with a_ fluid, as the row-by-row loop builds it.
-#[inline(always)]
-fn pair_seen_from<const NO_SLIP: bool>(
-    arrays: &SolverArrays,
-    (a_, b_): (usize, usize),
-    rab: DVec2,
-    r: f64,
-    grad: DVec2,
-    uab: DVec2,
-) -> Pair<'_> {
-    // Slices of one length, so one bounds check per index serves every array.
-    let n = arrays.len();
-    let (rho, pos, mask) = (&arrays.rho[..n], &arrays.pos[..n], &arrays.fluid_mask[..n]);
-    let (mass, vol) = (&arrays.mass[..n], &arrays.vol[..n]);
-    Pair {
-        arrays,
-        a: a_,
-        b: b_,
-        rab,
-        r,
-        grad,
-        rho_a: rho[a_],
-        rho_b: rho[b_],
-        m_b: mass[b_],
-        vol_b: vol[b_],
-        y_a: pos[a_].y,
-        y_b: pos[b_].y,
-        // Slip walls exert no shear; no-slip walls add their ghost velocity to the viscous u_ab.
-        uab: if NO_SLIP {
-            uab - arrays.visc_dv[b_]
-        } else {
-            uab
-        },
-        shear: if NO_SLIP { 1.0 } else { mask[b_] },
-        fluid_b: mask[b_],
-    }
 }

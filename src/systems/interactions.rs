@@ -43,43 +43,18 @@ pub(crate) fn fluid_rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
 ) -> (f64, DVec2) {
     // Slices of one length, so the compiler checks each neighbour index once, not per array.
     let n = a.pos.len();
-    let (pos, vel, mass, rho) = (&a.pos[..n], &a.vel[..n], &a.mass[..n], &a.rho[..n]);
-    let (fluid, vol, p_rho2) = (&a.fluid_mask[..n], &a.vol[..n], &a.p_rho2[..n]);
-    let visc_dv = if NO_SLIP { &a.visc_dv[..n] } else { &[][..] };
-    let (ua, rho_a, y_a, pa) = (vel[i], rho[i], pos[i].y, p_rho2[i]);
+    let (vel, mass, p_rho2) = (&a.vel[..n], &a.mass[..n], &a.p_rho2[..n]);
+    let (ua, pa) = (vel[i], p_rho2[i]);
     let mut drho = 0.0;
     let mut acc = DVec2::ZERO;
     a.for_each_neighbour(i, kernel.support(), |b, rab, r| {
         let grad = kernel.grad(rab, r);
-        let (m_b, rho_b, ub) = (mass[b], rho[b], vel[b]);
-        let fluid_b = fluid[b];
+        let (m_b, ub) = (mass[b], vel[b]);
         if T::BASE {
             drho += m_b * (ua - ub).dot(grad);
             acc -= grad * (m_b * (pa + p_rho2[b]));
         }
-        let (uab, shear) = if NO_SLIP {
-            (ua - ub - visc_dv[b], 1.0)
-        } else {
-            // Slip walls: fluid neighbours only.
-            (ua - ub, fluid_b)
-        };
-        let pair = Pair {
-            arrays: a,
-            a: i,
-            b,
-            rab,
-            r,
-            grad,
-            rho_a,
-            rho_b,
-            m_b,
-            vol_b: vol[b],
-            y_a,
-            y_b: pos[b].y,
-            uab,
-            shear,
-            fluid_b,
-        };
+        let pair = Pair::between::<NO_SLIP>(a, (i, b), rab, r, grad, ua - ub);
         terms.add(&pair, &mut drho, &mut acc);
     });
     (drho, acc + gravity)
