@@ -1,6 +1,6 @@
 //! sph-ecs: free-surface Smoothed Particle Hydrodynamics on bevy_ecs.
 //!
-//! The modules are layers, each importing only those below it (tests/layers.rs checks it):
+//! The modules are layers, each importing only those below it (tests/suite/layers.rs checks it):
 //!
 //! | layer | module | what lives there |
 //! |---|---|---|

@@ -4,7 +4,7 @@
 Usage: python3 tests/read_vtu.py FILE.vtu
 
 Prints {"points": N, "points_sum": S, "cells": C, "fields": {name: [components, sum], ...}},
-S the sum of every point coordinate and C the number of cells. Used by tests/vtk_meshio.rs to
+S the sum of every point coordinate and C the number of cells. Used by tests/suite/vtk_meshio.rs to
 check that our VTK writer produces files a third-party reader understands.
 Exit status 3 means meshio is not installed.
 """

@@ -59,6 +59,9 @@ pub trait WorldFactory: Send + Sync {
     fn particle_state(&self) -> &ParticleState;
 }
 
+/// A world builder for one app type.
+type BuildFn<Ks, X> = fn(&SphApp<Ks, X>, &Scene) -> Result<World, AppError>;
+
 /// A change to the built-in plugin group.
 enum GroupEdit {
     Disable(&'static str),
@@ -80,6 +83,10 @@ impl SphPlugin for Shared {
 /// The application builder: built-in physics, plus a program's kernels `Ks`, pair terms `X`
 /// and plugins.
 pub struct SphApp<Ks: KernelList = BuiltinKernels, X: PairTerm = ()> {
+    /// [`build_world_with`] for these `Ks` and `X`, taken where the type is made: the built-in
+    /// app's (every physics type combination) is compiled once, in this library, instead of again
+    /// in each program and test that only adds plugins.
+    build: BuildFn<Ks, X>,
     extra: X,
     plugins: Vec<Arc<dyn SphPlugin>>,
     edits: Vec<GroupEdit>,
@@ -97,6 +104,7 @@ impl SphApp {
     /// The built-in physics and kernels, no additions.
     pub fn new() -> Self {
         SphApp {
+            build: build_world_with::<BuiltinKernels, ()>,
             extra: (),
             plugins: Vec::new(),
             edits: Vec::new(),
@@ -128,6 +136,7 @@ impl<Ks: KernelList, X: PairTerm> SphApp<Ks, X> {
     /// Adds a kernel a scene can name with `kernel: Named("<K::NAME>")`.
     pub fn add_kernel<K: Kernel>(self) -> SphApp<(K, Ks), X> {
         SphApp {
+            build: build_world_with::<(K, Ks), X>,
             extra: self.extra,
             plugins: self.plugins,
             edits: self.edits,
@@ -139,6 +148,7 @@ impl<Ks: KernelList, X: PairTerm> SphApp<Ks, X> {
     /// Adds a pair term to the interaction loop, after the built-in terms and earlier additions.
     pub fn add_pair_term<T: PairTerm>(self, term: T) -> SphApp<Ks, (X, T)> {
         SphApp {
+            build: build_world_with::<Ks, (X, T)>,
             extra: (self.extra, term),
             plugins: self.plugins,
             edits: self.edits,
@@ -223,15 +233,23 @@ fn check_walls<K: Kernel>(scene: &Scene) -> Result<(), AppError> {
     })
 }
 
+/// The world of `scene` built by `app`: resolves the scene's kernel among `Ks`.
+fn build_world_with<Ks: KernelList, X: PairTerm>(
+    app: &SphApp<Ks, X>,
+    scene: &Scene,
+) -> Result<World, AppError> {
+    let name = kernel_name(&scene.kernel);
+    Ks::visit_named(name, Build { app, scene }).unwrap_or_else(|_| {
+        Err(AppError::UnknownKernel {
+            name: name.to_string(),
+            known: Ks::names().join(", "),
+        })
+    })
+}
+
 impl<Ks: KernelList, X: PairTerm> WorldFactory for SphApp<Ks, X> {
     fn build_world(&self, scene: &Scene) -> Result<World, AppError> {
-        let name = kernel_name(&scene.kernel);
-        Ks::visit_named(name, Build { app: self, scene }).unwrap_or_else(|_| {
-            Err(AppError::UnknownKernel {
-                name: name.to_string(),
-                known: Ks::names().join(", "),
-            })
-        })
+        (self.build)(self, scene)
     }
 
     fn particle_state(&self) -> &ParticleState {

@@ -7,7 +7,7 @@
 //! loop adds continuity and pressure, then the scene's [`PairTerm`]s in order (its δ-SPH
 //! diffusion, its viscosity, a user's terms): with the built-in terms the sums are those of the
 //! density system followed by the momentum system, term by term and in the same order, so the
-//! results agree bit for bit (tests/systems.rs checks it). Nothing
+//! results agree bit for bit (tests/suite/systems.rs checks it). Nothing
 //! between the two stages may change what dρ/dt reads: the built-in Ghosts and FreeSurface
 //! systems (`mirror_ghosts`, `wall_pressure`, `no_slip_walls`, `refresh_image_walls`,
 //! `detect_free_surface`) only touch ghost and wall density and pressure, the walls' no-slip

@@ -1,5 +1,5 @@
 //! Stress tests: a still tank and a long dam break through the real schedule, with every health
-//! check on. The short ones run in CI; `cargo test --release --test stress -- --ignored` runs the
+//! check on. The short ones run in CI; `cargo test --release --test suite -- stress:: --ignored` runs the
 //! long ones (minutes), which include the criteria the paper preset does not meet yet (see
 //! docs/STABILITY.md).
 

@@ -268,7 +268,7 @@ fn variants() -> Vec<Preset> {
     let mut v = Vec::new();
     for p in presets() {
         for integ in ["Symplectic", "Verlet(40)"] {
-            // The scene check refuses the Riemann terms with Verlet (tests/pressure_terms.rs).
+            // The scene check refuses the Riemann terms with Verlet (tests/suite/pressure_terms.rs).
             if p.name == "accurate" && integ != "Symplectic" {
                 continue;
             }

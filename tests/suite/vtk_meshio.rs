@@ -3,7 +3,7 @@
 //! uses the same VTK XML format).
 //!
 //! Ignored by default, as it needs Python's meshio (`pip install meshio`); run it with
-//! `cargo test --release --test vtk_meshio -- --ignored`, as .ci/run does. tests/vtu_reader.rs
+//! `cargo test --release --test suite -- vtk_meshio:: --ignored`, as .ci/run does. tests/suite/vtu_reader.rs
 //! checks the same files with a Rust reader on every `cargo test`.
 
 use std::path::Path;
@@ -71,7 +71,7 @@ fn json_field(json: &str, name: &str) -> (usize, f64) {
 }
 
 #[test]
-#[ignore = "needs Python's meshio: cargo test --release --test vtk_meshio -- --ignored"]
+#[ignore = "needs Python's meshio: cargo test --release --test suite -- vtk_meshio:: --ignored"]
 fn meshio_reads_what_write_vtu_wrote() {
     // Twelve particles, and enough for arrays of several compressed blocks.
     for n in [12, 3 * 8192 + 5] {

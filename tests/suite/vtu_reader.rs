@@ -1,6 +1,6 @@
 //! Reads `.vtu` files written by `write_vtu` back with the independent Rust VTK reader `vtkio`, so
 //! the files are known to parse as VTK XML UnstructuredGrid with nothing but the Rust toolchain:
-//! the binary default (zlib, base64) and ASCII. (tests/vtk_meshio.rs does the same with Python's
+//! the binary default (zlib, base64) and ASCII. (tests/suite/vtk_meshio.rs does the same with Python's
 //! meshio; it runs only when asked for.)
 
 use std::path::Path;
@@ -251,7 +251,7 @@ fn vtkio_reads_arrays_of_many_blocks() {
 }
 
 #[test]
-#[ignore = "a timing: cargo test --release --test vtu_reader -- --ignored --nocapture"]
+#[ignore = "a timing: cargo test --release --test suite -- vtu_reader:: --ignored --nocapture"]
 fn one_million_particles_write_quickly_and_small() {
     let n = 1_000_000;
     // A lattice of 1000 × 1000 with smooth fields, like a resolved tank.

@@ -374,7 +374,7 @@ fn one_pass_interactions_equal_the_separate_density_and_momentum_loops() {
         free_surface::free_surface_stage(&mut separate, p);
         momentum_stage::<K, V>(&mut separate, p);
         let mut one = a.clone();
-        // Row by row: the order of the separate loops (tests/pair_sums.rs checks the default).
+        // Row by row: the order of the separate loops (tests/suite/pair_sums.rs checks the default).
         one.pair_sums = sph_ecs::numerics::solver_arrays::PairSums::PerRow;
         density::eos_stage(&mut one, p);
         ghosts::mirror_ghosts_stage(&mut one);

@@ -2,7 +2,7 @@
 //! random `--set` overrides, and random field values. No input may panic or be accepted with an
 //! unbounded size; small accepted scenes are built and stepped too.
 //!
-//! `cargo test --release --test fuzz_scene -- --nocapture` prints the inputs tried and the time;
+//! `cargo test --release --test suite -- fuzz_scene:: --nocapture` prints the inputs tried and the time;
 //! `FUZZ_CASES=100000` raises the count of each target (the default keeps CI short).
 
 use proptest::prelude::*;
