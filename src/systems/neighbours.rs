@@ -136,7 +136,7 @@ type TableSlices<'a> = (
 /// The fast path: copies every component into the slot it had last step, in parallel over the
 /// slots (each reads its particle's row through bevy's contiguous table slices). Returns false,
 /// leaving the arrays to the slow path, when the storage no longer matches the slots (a spawn,
-/// despawn or archetype move) or the query is not table-stored.
+/// despawn or archetype move, a particle turned ghost or back) or the query is not table-stored.
 fn gather_in_place(a: &mut SolverArrays, scratch: &mut GatherScratch, q: &GatherQuery) -> bool {
     let Ok(iter) = q.contiguous_iter() else {
         return false;
@@ -176,7 +176,9 @@ fn gather_in_place(a: &mut SolverArrays, scratch: &mut GatherScratch, q: &Gather
             let k = src[s] as usize;
             let t = start.partition_point(|&b| b <= k) - 1;
             let (row, tab) = (k - start[t], &tables[t]);
-            if tab.0[row] != entity[s] {
+            // A ghost has no list and the pairs-once pass walks every ghost from its partners:
+            // a slot that turns ghost or stops being one needs new lists, so the slow path.
+            if tab.0[row] != entity[s] || (tab.1[row] == Kind::Ghost) != (*kind == Kind::Ghost) {
                 mismatch.store(true, Ordering::Relaxed);
                 return;
             }

@@ -208,3 +208,43 @@ fn the_plan_says_how_the_pairs_are_summed() {
             .contains("pair sums: row by row (each pair twice")
     );
 }
+
+/// A particle whose `Kind` a user changes in place between ghost and non-ghost, with no spawn or
+/// archetype move: the lists are rebuilt (a ghost has none, and the pass walks every ghost from
+/// its partners), so the next steps run instead of stopping on a bounds check.
+#[test]
+fn kind_changed_in_place_rebuilds_the_lists() {
+    let rebuilds = |sim: &sph_ecs::app::simulation::Simulation| {
+        sim.world.resource::<SolverArrays>().lists.rebuilds
+    };
+    let mut control = TinyWorld::from_scene(&TinyWorld::scene(&[])).into_simulation();
+    let mut sim = TinyWorld::from_scene(&TinyWorld::scene(&[])).into_simulation();
+    for _ in 0..3 {
+        sim.step().expect("healthy");
+        control.step().expect("healthy");
+    }
+    let before = rebuilds(&sim);
+    for _ in 0..3 {
+        control.step().expect("healthy");
+    }
+    assert_eq!(rebuilds(&control), before, "unchanged, the lists are kept");
+    let mut q = sim.world.query::<&mut Kind>();
+    let mut kinds: Vec<_> = q.iter_mut(&mut sim.world).collect();
+    let ghost = kinds
+        .iter()
+        .position(|k| **k == Kind::Ghost)
+        .expect("a ghost");
+    let wall = kinds
+        .iter()
+        .position(|k| **k == Kind::Wall)
+        .expect("a wall");
+    *kinds[ghost] = Kind::Wall;
+    *kinds[wall] = Kind::Ghost;
+    drop(kinds);
+    for _ in 0..3 {
+        sim.step().expect("healthy");
+    }
+    assert!(rebuilds(&sim) > before, "the lists must be rebuilt");
+    let a = sim.world.resource::<SolverArrays>();
+    assert!(a.half_pair_span(0.0).is_some(), "and valid again");
+}
