@@ -16,10 +16,15 @@ use rayon::prelude::*;
 use crate::ecs::components::Kind;
 use crate::numerics::kernels::Kernel;
 use crate::numerics::pair_term::{Pair, PairTerm};
-use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+use crate::numerics::solver_arrays::SolverArrays;
 
-/// The smallest block, in slots: smaller blocks would only add tasks.
+/// The smallest block, in slots, on large runs: smaller blocks would only add tasks.
 const MIN_BLOCK: usize = 1024;
+
+/// Runs with fewer slots than this sum on one thread: the pass then costs less than handing out
+/// the tasks. Above it, small runs get blocks of n/8 (when the span allows), so even the paper's
+/// 1,545-particle dam break has blocks for both threads.
+const PAR_MIN_SLOTS: usize = 512;
 
 /// Fills `drho` and `acc` (one entry per slot) as the row-by-row loop does, visiting each pair
 /// once; `span` is [`SolverArrays::half_pair_span`].
@@ -35,7 +40,7 @@ pub(crate) fn half_rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
     let n = a.len();
     drho.fill(0.0);
     acc.fill(DVec2::ZERO);
-    let block = (span + 1).max(MIN_BLOCK);
+    let block = (span + 1).max(MIN_BLOCK.min(n.div_ceil(8)));
     for phase in 0..2 {
         let start = (phase * block).min(n);
         let work = |(k, (d, u)): (usize, (&mut [f64], &mut [DVec2]))| {
@@ -45,7 +50,7 @@ pub(crate) fn half_rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
             }
         };
         let (d, u) = (&mut drho[start..], &mut acc[start..]);
-        if n >= PAR_MIN_LEN && d.len() > 2 * block {
+        if n >= PAR_MIN_SLOTS && d.len() > 2 * block {
             let chunks = d.par_chunks_mut(2 * block).zip(u.par_chunks_mut(2 * block));
             chunks.enumerate().for_each(work);
         } else {
