@@ -7,7 +7,7 @@ use sph_ecs::app::sph_app::{AppError, SphApp, WorldFactory};
 use sph_ecs::ecs::plan::RunWhen;
 use sph_ecs::ecs::resources::{ForceEval, SimParams, Stage};
 use sph_ecs::ecs::sets::StageSystems;
-use sph_ecs::numerics::kernels::{BuiltinKernels, Kernel, WendlandC2};
+use sph_ecs::numerics::kernels::{Kernel, WendlandC2};
 use sph_ecs::numerics::pair_term::{Pair, PairTerm};
 use sph_ecs::numerics::solver_arrays::SolverArrays;
 use sph_ecs::plugins::api::{SphPlugin, add_system};
@@ -36,15 +36,9 @@ impl Kernel for Wide {
     }
 }
 
-/// The app of a program with a kernel and a pair term of its own. One app type for both tests:
-/// each new app type compiles every physics combination again, which is most of a test build.
-fn program_app() -> SphApp<(Wide, BuiltinKernels), ((), MassPush)> {
-    SphApp::new().add_kernel::<Wide>().add_pair_term(MassPush)
-}
-
 #[test]
 fn a_kernel_of_the_program_sets_the_cell_size_and_the_wall_check() {
-    let app = program_app();
+    let app = SphApp::new().add_kernel::<Wide>();
     // h = 1.3 l0: a 3h support needs 4 wall layers, the scene's own check asks 3.
     let thin = TinyWorld::scene(&[
         "kernel=Named(\"wide\")",
@@ -150,7 +144,7 @@ fn accelerations(app: &dyn WorldFactory) -> (SolverArrays, f64) {
 #[test]
 fn a_pair_term_of_the_program_is_summed_in_the_pair_pass() {
     let (base, support) = accelerations(&SphApp::new());
-    let (pushed, _) = accelerations(&program_app());
+    let (pushed, _) = accelerations(&SphApp::new().add_pair_term(MassPush));
     let mut checked = 0;
     for i in 0..base.len() {
         if base.fluid_mask[i] == 0.0 {

@@ -1,4 +1,4 @@
-//! The integration tests, one module per topic, built as one test binary: 27 separate crates
+//! The integration tests, one module per topic, built as one test binary: 28 separate crates
 //! each linked the library and compiled its generic systems again, which was most of CI's time.
 
 mod app;
