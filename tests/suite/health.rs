@@ -7,26 +7,11 @@ use sph_ecs::app::simulation::Simulation;
 use sph_ecs::ecs::components::Kind;
 use sph_ecs::ecs::sets::{SphStage, StageSystems};
 use sph_ecs::numerics::solver_arrays::SolverArrays;
-use sph_ecs::scene::{Scene, load};
 use sph_ecs::systems::free_surface::detect_free_surface;
 use sph_ecs::systems::health::{Failure, Health, install_finite_checks};
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn scene_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/dambreak.ron")
-}
-
-fn scene(sets: &[&str]) -> Scene {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    load(&scene_path(), &sets).unwrap().scene
-}
-
-fn sim_of(s: &Scene) -> Simulation {
-    let mut sim = Simulation::new(s);
-    sim.world.insert_resource(s.health.clone());
-    sim
-}
+use crate::common::{scene, scene_path, sim_of};
 
 /// Steps until a failure; returns it with the state hash and clock from before the failed step.
 fn run_to_failure(

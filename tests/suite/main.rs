@@ -3,6 +3,7 @@
 
 mod app;
 mod cli;
+mod common;
 mod component_sync;
 mod dambreak;
 mod determinism;

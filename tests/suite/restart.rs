@@ -13,21 +13,7 @@ use sph_ecs::systems::health::Health;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-fn scene_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/dambreak.ron")
-}
-
-fn scene(sets: &[&str]) -> Scene {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    load(&scene_path(), &sets).unwrap().scene
-}
-
-/// A simulation with the scene's health settings in force, as the driver runs it.
-fn sim_of(s: &Scene) -> Simulation {
-    let mut sim = Simulation::new(s);
-    sim.world.insert_resource(s.health.clone());
-    sim
-}
+use crate::common::{scene, scene_path, sim_of};
 
 fn steps(sim: &mut Simulation, n: u64) {
     for _ in 0..n {
