@@ -167,6 +167,7 @@ pub fn insert_resources(
             len: DVec2::new(s.tank.length, s.tank.height),
             wrap: (s.periodic.x, s.periodic.y),
             images: Vec::new(),
+            lists_at: None,
         });
     }
     world.insert_resource(s.health.clone());

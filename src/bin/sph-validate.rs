@@ -10,7 +10,8 @@ struct Args {
     /// Output folder for report.md and the figures.
     #[arg(long, default_value = "validation")]
     out: PathBuf,
-    /// Fewer runs: the 2:1 column to a/l0 = 40, the still tank to H/l0 = 20 and 2 s only.
+    /// Fewer runs: the 2:1 column to a/l0 = 40, only the accurate preset's still tank to 10 s
+    /// (the others to 2 s), no integrator × diffusion matrix.
     #[arg(long)]
     quick: bool,
     /// Also the square dam break at a/l0 = 160 (long).

@@ -44,6 +44,12 @@ pub trait GradientCorrection: Copy + Send + Sync + 'static {
     fn new<K: Kernel>(params: &SimParams) -> Self;
     /// The gradient the pair's continuity and pressure terms use.
     fn grad(&self, p: &Pair) -> DVec2;
+    /// The gradients of a's and of b's half of a pair of two fluid particles, for a pass that
+    /// visits the pair once. By default `grad` of the pair and of the pair seen from b.
+    #[inline(always)]
+    fn grad_both(&self, p: &Pair) -> (DVec2, DVec2) {
+        (self.grad(p), self.grad(&p.swapped()))
+    }
 }
 
 /// ∇W as the kernel gives it.
@@ -58,6 +64,10 @@ impl GradientCorrection for Plain {
     #[inline(always)]
     fn grad(&self, p: &Pair) -> DVec2 {
         p.grad
+    }
+    #[inline(always)]
+    fn grad_both(&self, p: &Pair) -> (DVec2, DVec2) {
+        (p.grad, -p.grad)
     }
 }
 
@@ -79,6 +89,11 @@ impl GradientCorrection for Lattice {
     fn grad(&self, p: &Pair) -> DVec2 {
         p.grad * self.inv_m
     }
+    #[inline(always)]
+    fn grad_both(&self, p: &Pair) -> (DVec2, DVec2) {
+        let g = self.grad(p);
+        (g, -g)
+    }
 }
 
 /// ½(L_a + L_b) ∇W between fluid particles (symmetric, so momentum is conserved), L_a ∇W
@@ -96,5 +111,11 @@ impl GradientCorrection for Renormalised {
         let (la, lb) = (p.arrays.kgc[p.a], p.arrays.kgc[p.b]);
         let l = la + (lb - la) * (0.5 * p.fluid_b);
         l * p.grad
+    }
+    /// Between fluid particles ½(L_a + L_b) is the same from either side and ∇W changes sign.
+    #[inline(always)]
+    fn grad_both(&self, p: &Pair) -> (DVec2, DVec2) {
+        let g = self.grad(p);
+        (g, -g)
     }
 }

@@ -45,6 +45,26 @@ impl PairTerm for LatticeGradient {
         *drho += self.excess * p.m_b * uab.dot(p.grad);
         *acc -= p.grad * (self.excess * p.m_b * (a.p_rho2[p.a] + a.p_rho2[p.b]));
     }
+    /// Both halves are m_b (resp. m_a) times one part: u_ab·∇W and the pressure factor do not
+    /// change when a and b swap, ∇W does.
+    #[inline(always)]
+    fn add_pair(
+        &self,
+        p: &Pair,
+        drho_a: &mut f64,
+        acc_a: &mut DVec2,
+        drho_b: &mut f64,
+        acc_b: &mut DVec2,
+    ) {
+        let a = p.arrays;
+        let m_a = a.mass[p.a];
+        let c = self.excess * (a.vel[p.a] - a.vel[p.b]).dot(p.grad);
+        *drho_a += p.m_b * c;
+        *drho_b += m_a * c;
+        let f = p.grad * (self.excess * (a.p_rho2[p.a] + a.p_rho2[p.b]));
+        *acc_a -= f * p.m_b;
+        *acc_b += f * m_a;
+    }
     fn names(&self, out: &mut Vec<&'static str>) {
         out.push("lattice-normalised gradient");
     }

@@ -23,6 +23,8 @@ pub struct Riemann<G: GradientCorrection> {
     impedance: f64,
     /// 1/c0, s/m.
     inv_c: f64,
+    /// 1/(2 ρ0 c0), m² s/kg.
+    inv_2z: f64,
     /// ρ0 g, Pa/m: the hydrostatic part of a pressure jump, which must not diffuse.
     rho0_g: DVec2,
     grad: G,
@@ -34,6 +36,7 @@ impl<G: GradientCorrection> Riemann<G> {
         Riemann {
             impedance: params.rho0 * params.sound_speed,
             inv_c: 1.0 / params.sound_speed,
+            inv_2z: 0.5 / (params.rho0 * params.sound_speed),
             rho0_g: params.gravity * params.rho0,
             grad: G::new::<K>(params),
         }
@@ -53,8 +56,24 @@ impl<G: GradientCorrection> Riemann<G> {
         let du = (ua - ub).dot(e);
         let limiter = (LIMITER_SLOPE * (du * self.inv_c).max(0.0)).min(1.0);
         let p_star = 0.5 * (pa + pb) + 0.5 * self.impedance * du * limiter;
-        let u_star = 0.5 * (ua + ub) + e * (jump / (2.0 * self.impedance));
+        let u_star = 0.5 * (ua + ub) + e * (jump * self.inv_2z);
         (p_star, u_star)
+    }
+
+    /// (P*, u*) of pair `p`, its pressure jump scaled by `fluid_b` (1 between fluid particles).
+    #[inline(always)]
+    fn pair_state(&self, p: &Pair, fluid_b: f64) -> (f64, DVec2) {
+        let arr = p.arrays;
+        // r_ab = r_a − r_b, so the direction from a to b is −r_ab/r; the row loop visits a
+        // itself (r = 0, ∇W = 0), where the guard keeps e finite.
+        let e = p.rab * (-1.0 / p.r.max(f64::MIN_POSITIVE));
+        let (pa, pb) = (arr.p[p.a], arr.p[p.b]);
+        // The pressure jump diffuses density. Its hydrostatic part ρ0 g·r_ab is left out (as
+        // Fourtakas et al. do for δ-SPH), else a still tank's density gradient diffuses away
+        // and the water sinks; and it acts between fluid particles only, since a wall
+        // particle's density holds the fluid off the wall and would pull the fluid's up.
+        let jump = fluid_b * (pa - pb - self.rho0_g.dot(p.rab));
+        self.star_state((pa, pb, jump), arr.vel[p.a], arr.vel[p.b], e)
     }
 }
 
@@ -64,21 +83,32 @@ impl<G: GradientCorrection> PairTerm for Riemann<G> {
     const BASE: bool = false;
     #[inline(always)]
     fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2) {
-        let arr = p.arrays;
-        let (ua, ub) = (arr.vel[p.a], arr.vel[p.b]);
-        // r_ab = r_a − r_b, so the direction from a to b is −r_ab/r; the loop visits a itself
-        // (r = 0, ∇W = 0), where the guard keeps e finite.
-        let e = -p.rab / p.r.max(f64::MIN_POSITIVE);
-        let (pa, pb) = (arr.p[p.a], arr.p[p.b]);
-        // The pressure jump diffuses density. Its hydrostatic part ρ0 g·r_ab is left out (as
-        // Fourtakas et al. do for δ-SPH), else a still tank's density gradient diffuses away
-        // and the water sinks; and it acts between fluid particles only, since a wall
-        // particle's density holds the fluid off the wall and would pull the fluid's up.
-        let jump = p.fluid_b * (pa - pb - self.rho0_g.dot(p.rab));
-        let (p_star, u_star) = self.star_state((pa, pb, jump), ua, ub, e);
+        let ua = p.arrays.vel[p.a];
+        let (p_star, u_star) = self.pair_state(p, p.fluid_b);
         let g = self.grad.grad(p);
         *drho += 2.0 * p.rho_a * p.vol_b * (ua - u_star).dot(g);
         *acc -= g * (2.0 * p.m_b * p_star / (p.rho_a * p.rho_b));
+    }
+    /// P* and u* are the same seen from a or from b (e, the velocity jump's sign and the
+    /// pressure jump all turn over together), so one star state serves both halves.
+    #[inline(always)]
+    fn add_pair(
+        &self,
+        p: &Pair,
+        drho_a: &mut f64,
+        acc_a: &mut DVec2,
+        drho_b: &mut f64,
+        acc_b: &mut DVec2,
+    ) {
+        let arr = p.arrays;
+        let (ua, ub) = (arr.vel[p.a], arr.vel[p.b]);
+        let (p_star, u_star) = self.pair_state(p, 1.0);
+        let (ga, gb) = self.grad.grad_both(p);
+        *drho_a += 2.0 * p.rho_a * p.vol_b * (ua - u_star).dot(ga);
+        *drho_b += 2.0 * p.rho_b * arr.vol[p.a] * (ub - u_star).dot(gb);
+        let q = 2.0 * p_star / (p.rho_a * p.rho_b);
+        *acc_a -= ga * (p.m_b * q);
+        *acc_b -= gb * (arr.mass[p.a] * q);
     }
     fn names(&self, out: &mut Vec<&'static str>) {
         out.push("Riemann continuity and pressure (Zhang et al. 2017)");

@@ -44,7 +44,16 @@ impl ShiftLaw {
     /// The weight 1 + R (W_ab/W(l0))^n of one pair's ∇W.
     #[inline(always)]
     pub fn pair_weight(&self, w: f64) -> f64 {
-        1.0 + self.r * (w / self.w_l0).powi(self.n)
+        let x = w / self.w_l0;
+        // Sun et al.'s n = 4 squared twice, as powi does it, but inline: the library call was
+        // 4 % of a Taylor–Green run.
+        let xn = if self.n == 4 {
+            let x2 = x * x;
+            x2 * x2
+        } else {
+            x.powi(self.n)
+        };
+        1.0 + self.r * xn
     }
 
     /// C h², m²: the factor of the concentration gradient. Sun's CFL·Ma·(2h)² is

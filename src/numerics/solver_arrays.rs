@@ -133,6 +133,9 @@ pub struct SolverArrays {
     /// How far, m, a system may move particles between the neighbour refresh and the first
     /// stage (the particle shifting's limit), so the lists kept are still exact; 0 without one.
     pub move_allowance: f64,
+    /// How many slots hold periodic images (sorted in with the particles, no entity): kept from
+    /// step to step while the lists hold, dropped by the gather when they must be rebuilt.
+    pub image_slots: usize,
 }
 
 /// Reorders `v` so that `new[slot] = old[order[slot]]`; arrays of another length are left alone
@@ -324,41 +327,54 @@ impl SolverArrays {
         dt: f64,
         force: bool,
     ) -> Result<bool, GridError> {
-        let n = self.len();
-        let skin = match self.mode {
-            NeighbourMode::Cells => 0.0,
-            NeighbourMode::Lists { skin } => skin * support,
-        };
-        if !force && skin > 0.0 && self.lists.support == support && self.lists.pos_build.len() == n
-        {
-            // Both particles of a pair may move by the half skin; keep a hair of it for rounding.
-            let half = 0.5 * skin - 1e-9 * support;
-            // Maxima are exact whatever the split, so the parallel check stays deterministic.
-            let (d2max, v2max, finite) = self
-                .pos
-                .par_iter()
-                .zip(&self.lists.pos_build)
-                .zip(&self.vel)
-                .with_min_len(PAR_MIN_LEN)
-                .fold(
-                    || (0.0f64, 0.0f64, true),
-                    |(d, v, ok), ((x, x0), u)| {
-                        let (d2, v2) = ((*x - *x0).length_squared(), u.length_squared());
-                        (d.max(d2), v.max(v2), ok && d2.is_finite() && v2.is_finite())
-                    },
-                )
-                .reduce(
-                    || (0.0, 0.0, true),
-                    |a, b| (a.0.max(b.0), a.1.max(b.1), a.2 && b.2),
-                );
-            let reach = d2max.sqrt() + 0.5 * dt * v2max.sqrt() + self.move_allowance;
-            if finite && reach <= half {
-                self.lists.reuses += 1;
-                return Ok(false);
-            }
+        if !force && !self.rebuild_due(support, dt) {
+            self.lists.reuses += 1;
+            return Ok(false);
         }
+        let skin = self.skin(support);
         self.resort(support, skin)?;
         Ok(true)
+    }
+
+    /// The lists' skin for `support`, m (0 in the cells mode).
+    fn skin(&self, support: f64) -> f64 {
+        match self.mode {
+            NeighbourMode::Cells => 0.0,
+            NeighbourMode::Lists { skin } => skin * support,
+        }
+    }
+
+    /// Whether [`refresh_neighbours`](Self::refresh_neighbours) without `force` would re-sort:
+    /// no valid lists for `support`, or a particle may have moved by half the skin before the
+    /// end of the step (or a position or velocity is not finite).
+    pub fn rebuild_due(&self, support: f64, dt: f64) -> bool {
+        let skin = self.skin(support);
+        let n = self.len();
+        if skin <= 0.0 || self.lists.support != support || self.lists.pos_build.len() != n {
+            return true;
+        }
+        // Both particles of a pair may move by the half skin; keep a hair of it for rounding.
+        let half = 0.5 * skin - 1e-9 * support;
+        // Maxima are exact whatever the split, so the parallel check stays deterministic.
+        let (d2max, v2max, finite) = self
+            .pos
+            .par_iter()
+            .zip(&self.lists.pos_build)
+            .zip(&self.vel)
+            .with_min_len(PAR_MIN_LEN)
+            .fold(
+                || (0.0f64, 0.0f64, true),
+                |(d, v, ok), ((x, x0), u)| {
+                    let (d2, v2) = ((*x - *x0).length_squared(), u.length_squared());
+                    (d.max(d2), v.max(v2), ok && d2.is_finite() && v2.is_finite())
+                },
+            )
+            .reduce(
+                || (0.0, 0.0, true),
+                |a, b| (a.0.max(b.0), a.1.max(b.1), a.2 && b.2),
+            );
+        let reach = d2max.sqrt() + 0.5 * dt * v2max.sqrt() + self.move_allowance;
+        !(finite && reach <= half)
     }
 
     /// Re-sorts the arrays by cell of size support + skin and rebuilds the lists.

@@ -46,6 +46,8 @@ impl TransportLaw {
 pub struct TransportStress;
 
 impl PairTerm for TransportStress {
+    // Both fluxes are multiples of ∇W, zero for a particle with itself.
+    const ZERO_AT_SELF: bool = true;
     #[inline(always)]
     fn add(&self, p: &Pair, _drho: &mut f64, acc: &mut DVec2) {
         let a = p.arrays;
@@ -56,6 +58,20 @@ impl PairTerm for TransportStress {
         let flux_b = a.vel[b] * (p.rho_b * a.transport[b].dot(p.grad));
         let w = (vol_a * vol_a + vol_b * vol_b) / a.mass[i] * 0.5 * p.fluid_b;
         *acc += (flux_a + flux_b) * w;
+    }
+    /// Seen from b both fluxes change sign with ∇W and the weight divides by m_b: one sum
+    /// serves both halves.
+    #[inline(always)]
+    fn add_pair(&self, p: &Pair, _: &mut f64, acc_a: &mut DVec2, _: &mut f64, acc_b: &mut DVec2) {
+        let a = p.arrays;
+        let (i, b) = (p.a, p.b);
+        let (m_a, vol_b) = (a.mass[i], p.vol_b);
+        let vol_a = m_a / p.rho_a;
+        let flux_a = a.vel[i] * (p.rho_a * a.transport[i].dot(p.grad));
+        let flux_b = a.vel[b] * (p.rho_b * a.transport[b].dot(p.grad));
+        let s = (flux_a + flux_b) * (0.5 * (vol_a * vol_a + vol_b * vol_b));
+        *acc_a += s / m_a;
+        *acc_b -= s / p.m_b;
     }
     fn names(&self, out: &mut Vec<&'static str>) {
         out.push("transport-velocity stress");

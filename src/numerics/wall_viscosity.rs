@@ -62,6 +62,12 @@ impl MorrisWalls {
         }
         p.uab * p.shear
     }
+
+    /// 2μ (r_ab·∇W) / (ρ_a ρ_b (r² + η²)), over the lattice value: symmetric in (a, b).
+    #[inline(always)]
+    fn factor(&self, p: &Pair) -> f64 {
+        self.two_mu * p.rab.dot(p.grad) / (p.rho_a * p.rho_b * (p.r * p.r + self.eta2))
+    }
 }
 
 impl PairTerm for MorrisWalls {
@@ -69,10 +75,14 @@ impl PairTerm for MorrisWalls {
     const ZERO_AT_SELF: bool = true;
     #[inline(always)]
     fn add(&self, p: &Pair, _: &mut f64, acc: &mut DVec2) {
-        let uab = self.relative_velocity(p);
-        let f =
-            p.m_b * self.two_mu / (p.rho_a * p.rho_b) * p.rab.dot(p.grad) / (p.r * p.r + self.eta2);
-        *acc += uab * f;
+        *acc += self.relative_velocity(p) * (p.m_b * self.factor(p));
+    }
+    /// Between fluid particles the force is m_b (resp. −m_a) times one antisymmetric part.
+    #[inline(always)]
+    fn add_pair(&self, p: &Pair, _: &mut f64, acc_a: &mut DVec2, _: &mut f64, acc_b: &mut DVec2) {
+        let v = p.uab * (p.shear * self.factor(p));
+        *acc_a += v * p.m_b;
+        *acc_b -= v * p.arrays.mass[p.a];
     }
     fn names(&self, out: &mut Vec<&'static str>) {
         out.push("Morris laminar, Morris–Fox–Zhu no-slip walls");

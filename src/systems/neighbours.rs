@@ -29,14 +29,37 @@ pub struct GatherScratch {
 }
 
 impl GatherScratch {
-    /// Sets the slot of each query position, and its inverse.
-    fn set_rank(&mut self, rank: Vec<u32>) {
+    /// Sets the slot of each query position, and its inverse over all `slots` (a slot that no
+    /// query position fills, a periodic image, maps to `u32::MAX`).
+    fn set_rank(&mut self, rank: Vec<u32>, slots: usize) {
         self.src.clear();
-        self.src.resize(rank.len(), 0);
+        self.src.resize(slots, u32::MAX);
         for (k, &r) in rank.iter().enumerate() {
             self.src[r as usize] = k as u32;
         }
         self.rank = rank;
+    }
+
+    /// Sets the arrays' (ghost slot, wall slot) pairs from the ghosts the gather read.
+    pub fn set_ghost_pairs(&self, a: &mut SolverArrays) {
+        a.ghosts.clear();
+        for &(k, wall) in &self.ghost_src {
+            let w = a
+                .slot_of
+                .get(wall.index_u32() as usize)
+                .copied()
+                .unwrap_or(u32::MAX);
+            if w != u32::MAX && a.entity[w as usize] == wall {
+                a.ghosts.push((self.rank[k as usize], w));
+            }
+        }
+    }
+
+    /// Follows a re-sort of the arrays after the gather (the periodic images' sort):
+    /// `new_slot` maps each old slot to its new one, out of `slots`.
+    pub fn follow_resort(&mut self, new_slot: &[u32], slots: usize) {
+        let rank = self.rank.iter().map(|&r| new_slot[r as usize]).collect();
+        self.set_rank(rank, slots);
     }
 }
 
@@ -69,7 +92,8 @@ pub fn rebuild_neighbours(
 ) {
     let scratch = &mut *scratch;
     let a = &mut *arrays;
-    let counts_match = scratch.rank.len() == a.len() && q.iter().len() == a.len();
+    let real = scratch.rank.len();
+    let counts_match = real + a.image_slots == a.len() && q.iter().len() == real;
     let behind = sync.is_some_and(|s| s.behind);
     let same = if behind {
         // A lazy run: the arrays hold the state and the components are older, so nothing is
@@ -83,8 +107,15 @@ pub fn rebuild_neighbours(
         true
     } else {
         scratch.ghost_src.clear();
-        counts_match && gather_in_place(a, scratch, &q)
+        // Periodic images are kept while the lists hold; a rebuild starts from the particles
+        // alone (the periodic system then adds the images anew).
+        counts_match
+            && gather_in_place(a, scratch, &q)
+            && (a.image_slots == 0 || !a.rebuild_due(params.support(), params.dt))
     };
+    // A periodic run that dropped its images sorts once, after the periodic system has added
+    // them anew (it then sets the ghost pairs too).
+    let defer = !same && a.image_slots > 0;
     if !same {
         gather_in_storage_order(a, scratch, &q);
     }
@@ -93,6 +124,9 @@ pub fn rebuild_neighbours(
     a.drho.resize(n, 0.0);
     a.acc.clear();
     a.acc.resize(n, DVec2::ZERO);
+    if defer {
+        return;
+    }
     match a.refresh_neighbours(params.support(), params.dt, !same) {
         Err(e) => {
             health.fail(Failure::Neighbours(e.to_string()));
@@ -100,24 +134,13 @@ pub fn rebuild_neighbours(
         }
         Ok(true) => {
             let new_slot = a.grid.slot_of_input();
-            let rank = scratch.rank.iter().map(|&r| new_slot[r as usize]).collect();
-            scratch.set_rank(rank);
+            scratch.follow_resort(new_slot, n);
         }
         // Nothing read from the components and no re-sort: the ghost pairs are last step's.
         Ok(false) if behind => return,
         Ok(false) => {}
     }
-    a.ghosts.clear();
-    for &(k, wall) in &scratch.ghost_src {
-        let w = a
-            .slot_of
-            .get(wall.index_u32() as usize)
-            .copied()
-            .unwrap_or(u32::MAX);
-        if w != u32::MAX && a.entity[w as usize] == wall {
-            a.ghosts.push((scratch.rank[k as usize], w));
-        }
-    }
+    scratch.set_ghost_pairs(a);
 }
 
 /// The particle components of one table, as slices.
@@ -173,6 +196,10 @@ fn gather_in_place(a: &mut SolverArrays, scratch: &mut GatherScratch, q: &Gather
         .zip(free_surface.par_iter_mut());
     outputs.enumerate().with_min_len(PAR_MIN_LEN).for_each(
         |(s, (((((((kind, mask), x), v), r), p), m), fs))| {
+            // A periodic image: no component, refreshed from its source before each stage.
+            if src[s] == u32::MAX {
+                return;
+            }
             let k = src[s] as usize;
             let t = start.partition_point(|&b| b <= k) - 1;
             let (row, tab) = (k - start[t], &tables[t]);
@@ -236,7 +263,8 @@ fn gather_in_storage_order(a: &mut SolverArrays, scratch: &mut GatherScratch, q:
     }
     // Stale slots of despawned entities must not match a reused index.
     a.slot_of.clear();
-    scratch.set_rank((0..a.len() as u32).collect());
+    a.image_slots = 0;
+    scratch.set_rank((0..a.len() as u32).collect(), a.len());
 }
 
 /// Fills the solver arrays from the components in a given slot order (a checkpoint's), with the
@@ -309,7 +337,8 @@ pub fn restore_layout(
         .iter(world)
         .map(|(e, _)| arrays.slot_of[e.index_u32() as usize])
         .collect();
-    world.resource_mut::<GatherScratch>().set_rank(rank);
+    arrays.image_slots = 0;
+    world.resource_mut::<GatherScratch>().set_rank(rank, n);
     *world.resource_mut::<SolverArrays>() = arrays;
     Ok(())
 }

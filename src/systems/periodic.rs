@@ -11,6 +11,7 @@ use crate::ecs::components::Position;
 use crate::ecs::resources::SimParams;
 use crate::numerics::solver_arrays::SolverArrays;
 use crate::systems::health::{Failure, Health};
+use crate::systems::neighbours::GatherScratch;
 
 /// The periodic box and the images of the current step.
 #[derive(Resource, Clone, Debug, Default)]
@@ -23,16 +24,26 @@ pub struct PeriodicBox {
     pub wrap: (bool, bool),
     /// (image slot, source slot, shift) of every image.
     pub images: Vec<(u32, u32, DVec2)>,
+    /// The arrays' rebuild count when the images were added: they hold until the next rebuild.
+    pub lists_at: Option<u64>,
 }
 
-/// Appends the images of particles within `reach` of a periodic edge, then re-sorts everything.
+/// Appends the images of particles within `reach` of a periodic edge, then re-sorts everything;
+/// nothing while the arrays keep the lists (and images) of the last rebuild, since the images
+/// cover the support plus the skin and follow their sources.
 pub fn add_periodic_images(
     mut arrays: ResMut<SolverArrays>,
     mut pb: ResMut<PeriodicBox>,
     params: Res<SimParams>,
     mut health: ResMut<Health>,
+    mut scratch: ResMut<GatherScratch>,
 ) {
     let a = &mut *arrays;
+    if pb.lists_at == Some(a.lists.rebuilds) && a.image_slots == pb.images.len() {
+        // The passes of the Neighbours set (shifting, surface detection) read the images.
+        copy_sources(a, &pb.images);
+        return;
+    }
     let support = params.support();
     // Images must cover the support plus the lists' skin, up to a full skin of 0.3 support.
     let reach = 1.3 * support;
@@ -85,14 +96,26 @@ pub fn add_periodic_images(
             for (k, &(src, shift)) in new.iter().enumerate() {
                 pb.images.push((moved[n + k], moved[src as usize], shift));
             }
+            // The gather's map from query positions to slots follows the sort, and the ghost
+            // pairs are set for the sorted arrays (the gather leaves them to this sort when it
+            // dropped the images).
+            scratch.follow_resort(moved, a.len());
+            scratch.set_ghost_pairs(a);
+            a.image_slots = new.len();
+            pb.lists_at = Some(a.lists.rebuilds);
         }
     }
 }
 
 /// Copies each image's state from its source (run before each stage's density).
 pub fn refresh_periodic_images(mut arrays: ResMut<SolverArrays>, pb: Res<PeriodicBox>) {
-    let a = &mut *arrays;
-    for &(img, src, shift) in &pb.images {
+    copy_sources(&mut arrays, &pb.images);
+}
+
+/// Sets each image's position (its source's plus the shift), velocity, density, pressure and
+/// free-surface flag from its source.
+fn copy_sources(a: &mut SolverArrays, images: &[(u32, u32, DVec2)]) {
+    for &(img, src, shift) in images {
         let (i, s) = (img as usize, src as usize);
         a.pos[i] = a.pos[s] + shift;
         a.vel[i] = a.vel[s];

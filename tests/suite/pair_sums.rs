@@ -7,12 +7,13 @@ use sph_ecs::ecs::components::Kind;
 use sph_ecs::ecs::resources::SimParams;
 use sph_ecs::numerics::corrected::CorrectedGradient;
 use sph_ecs::numerics::diffusion::{DiffusionTerm, Fourtakas, MolteniColagrossi, NoDiffusion};
-use sph_ecs::numerics::kernel_correction::Plain;
+use sph_ecs::numerics::kernel_correction::{Lattice, Plain, Renormalised};
 use sph_ecs::numerics::kernels::{CubicSpline, Kernel, WendlandC2};
 use sph_ecs::numerics::lattice_gradient::LatticeGradient;
 use sph_ecs::numerics::pair_term::{Pair, PairTerm};
 use sph_ecs::numerics::riemann::Riemann;
 use sph_ecs::numerics::solver_arrays::{NeighbourMode, PairSums, SolverArrays};
+use sph_ecs::numerics::transport::TransportStress;
 use sph_ecs::numerics::viscosity::{Artificial, Morris, PaperLaminar, ViscousTerm};
 use sph_ecs::numerics::wall_viscosity::MorrisWalls;
 use sph_ecs::systems::interactions::interactions_stage;
@@ -122,6 +123,25 @@ fn each_pair_once_gives_the_per_row_rates_for_every_term() {
     kernel_correction_stage::<WendlandC2>(&mut corrected, &p, None);
     let cg = (CorrectedGradient, Artificial::new(&p));
     agree::<WendlandC2, _>(&corrected, &p, &(cg, ()), "corrected gradient / artificial");
+    // The accurate preset's terms, and the Riemann terms with each gradient correction (their
+    // `add_pair` shares one star state between a's and b's halves).
+    let rl = (
+        Riemann::<Lattice>::new::<WendlandC2>(&p),
+        MorrisWalls::new::<WendlandC2>(&p, 6.0),
+    );
+    agree::<WendlandC2, _>(&a, &p, &(rl, ()), "Riemann, lattice ∇W / Morris walls");
+    let rr = Riemann::<Renormalised>::new::<WendlandC2>(&p);
+    agree::<WendlandC2, _>(&corrected, &p, &(rr, ()), "Riemann, renormalised ∇W");
+    // The transport-velocity stress with a made-up δu on the fluid (zero elsewhere, as its
+    // pass leaves it).
+    let mut shifted = a.clone();
+    shifted.transport = (0..a.len())
+        .map(|i| match a.kind[i] {
+            Kind::Fluid => DVec2::new((30.0 * a.pos[i].y).sin(), (20.0 * a.pos[i].x).cos()) * 1e-3,
+            _ => DVec2::ZERO,
+        })
+        .collect();
+    agree::<WendlandC2, _>(&shifted, &p, &(TransportStress, ()), "transport stress");
     // No-slip walls: each wall particle's extra viscous velocity (as `no_slip_stage` fills it)
     // enters the fluid's u_ab; a made-up field, zero on the fluid as there.
     p.no_slip = 1.0;

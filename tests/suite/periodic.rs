@@ -179,3 +179,53 @@ fn images_are_not_health_checked_and_adami_walls_respect_the_background_pressure
         assert!((rho.0 - 1000.0).abs() < band, "{k:?} density {}", rho.0);
     }
 }
+
+/// The periodic images are kept while the lists hold (they are added anew at each rebuild
+/// only): the flow agrees to rounding with the cells mode, which drops and adds them every step.
+#[test]
+fn periodic_images_kept_between_rebuilds_give_the_same_flow() {
+    use sph_ecs::numerics::solver_arrays::{NeighbourMode, SolverArrays};
+    // Taylor–Green with δ+ shifting (which reads the images before the stages), and the
+    // Poiseuille case with its no-slip walls and their images.
+    let cases = [
+        ("taylor_green.ron", vec!["spacing=0.05", "snapshots=[]"]),
+        ("poiseuille.ron", vec!["spacing=1e-4", "snapshots=[]"]),
+    ];
+    for (file, sets) in cases {
+        let scene = load(file, &sets);
+        let run = |mode: NeighbourMode| {
+            let mut sim = Simulation::new(&scene);
+            sim.world.resource_mut::<SolverArrays>().mode = mode;
+            for _ in 0..60 {
+                sim.step().unwrap();
+            }
+            let rebuilds = sim.world.resource::<SolverArrays>().lists.rebuilds;
+            (sim.snapshot(), rebuilds)
+        };
+        let (kept, rebuilds) = run(NeighbourMode::default());
+        let (cells, _) = run(NeighbourMode::Cells);
+        // Two sorts per rebuild at most (the first step sorts before and after the images).
+        assert!(
+            rebuilds < 60,
+            "{file}: {rebuilds} sorts in 60 steps: the images were not kept"
+        );
+        assert_eq!(kept.len(), cells.len());
+        let (mut moved, l0) = (0.0f64, scene.spacing);
+        for i in 0..kept.len() {
+            let dx = kept.position[i] - cells.position[i];
+            // Positions are wrapped into the box; a particle on an edge may sit a period apart.
+            let dx = DVec2::new(
+                dx.x - (dx.x / scene.tank.length).round() * scene.tank.length,
+                dx.y - (dx.y / scene.tank.height).round() * scene.tank.height,
+            );
+            assert!(dx.length() < 1e-9 * l0, "{file}: particle {i} {dx:?} apart");
+            let du = (kept.velocity[i] - cells.velocity[i]).length();
+            assert!(
+                du < 1e-9 * (1.0 + cells.velocity[i].length()),
+                "{file}: particle {i} du {du}"
+            );
+            moved = moved.max(kept.velocity[i].length());
+        }
+        assert!(moved > 0.0, "{file}: the flow started");
+    }
+}
