@@ -27,6 +27,7 @@ use crate::ecs::resources::{SetupInfo, SimClock};
 use crate::numerics::solver_arrays::SolverArrays;
 use crate::output::diagnostics::Sample;
 use crate::scene::Scene;
+use crate::systems::periodic::{PeriodicBox, restore_images};
 
 /// The first bytes of every checkpoint.
 pub const MAGIC: &[u8; 8] = b"SPHECKPT";
@@ -182,21 +183,24 @@ pub fn capture(
         .map(|(i, e)| (*e, i as u32))
         .collect();
     let arrays = world.resource::<SolverArrays>();
-    // The layout is saved only while the arrays hold exactly the particles: after a step that
-    // dropped particles (or with periodic images) the next gather re-sorts from storage order,
+    // The layout is saved only while the arrays hold exactly the particles (and their periodic
+    // images): after a step that dropped particles the next gather re-sorts from storage order,
     // and a restored layout would be reused instead even when the survivors' slots happen to
-    // be 0..n (the dropped particle held the last slot).
-    let layout = arrays.len() == order.len();
+    // be 0..n (the dropped particle held the last slot). With images the slots are not saved:
+    // the restore sorts again from the build positions (`periodic::restore_images`).
+    let layout = arrays.len() == order.len() + arrays.image_slots && !arrays.sort_pending;
     let mut particles = Vec::with_capacity(order.len());
     for e in &order {
-        let slot = arrays
+        let own = arrays
             .slot_of
             .get(e.index_u32() as usize)
             .copied()
             .filter(|&s| (s as usize) < arrays.len() && arrays.entity[s as usize] == *e)
-            .filter(|_| layout)
-            .unwrap_or(u32::MAX);
-        let pos_build = arrays.build_position(slot as usize).unwrap_or(DVec2::NAN);
+            .filter(|_| layout);
+        let slot = own.filter(|_| arrays.image_slots == 0).unwrap_or(u32::MAX);
+        let pos_build = own
+            .and_then(|s| arrays.build_position(s as usize))
+            .unwrap_or(DVec2::NAN);
         let ghost_of = match world.get::<GhostOf>(*e) {
             Some(g) => Some(*index.get(&g.0).ok_or_else(|| {
                 CheckpointError::UnknownComponent(
@@ -289,6 +293,13 @@ pub fn restore(
     load_resources(&mut world, &ids, &ck.resources).map_err(corrupt)?;
     let layout: Vec<(u32, DVec2)> = ck.particles.iter().map(|r| (r.slot, r.pos_build)).collect();
     restore_layout(&mut world, &layout, &ids)?;
+    let built: Vec<DVec2> = ck.particles.iter().map(|r| r.pos_build).collect();
+    if world.contains_resource::<PeriodicBox>() && built.iter().all(|p| p.is_finite()) {
+        restore_images(&mut world, &built).map_err(|why| CheckpointError::Corrupt {
+            path: String::new(),
+            why,
+        })?;
+    }
     *world.resource_mut::<SimClock>() = ck.clock;
     let mut health = world.resource_mut::<Health>();
     health.dropped = ck.dropped;

@@ -157,7 +157,10 @@ pub fn insert_resources(
     });
     world.insert_resource(Stage::default());
     world.insert_resource(ForceEval::default());
-    world.insert_resource(SolverArrays::default());
+    world.insert_resource(SolverArrays {
+        defer_sort: s.periodic.x || s.periodic.y,
+        ..SolverArrays::default()
+    });
     world.insert_resource(GatherScratch::default());
     world.insert_resource(Health::default());
     world.insert_resource(crate::ecs::resources::ComponentSync::default());

@@ -136,6 +136,11 @@ pub struct SolverArrays {
     /// How many slots hold periodic images (sorted in with the particles, no entity): kept from
     /// step to step while the lists hold, dropped by the gather when they must be rebuilt.
     pub image_slots: usize,
+    /// Set for periodic scenes: a gather that must re-sort leaves the sort to the periodic
+    /// system, which sorts the particles and their new images at once.
+    pub defer_sort: bool,
+    /// The gather left the arrays unsorted and without lists for that system (`defer_sort`).
+    pub sort_pending: bool,
 }
 
 /// Reorders `v` so that `new[slot] = old[order[slot]]`; arrays of another length are left alone
@@ -356,15 +361,22 @@ impl SolverArrays {
         // Both particles of a pair may move by the half skin; keep a hair of it for rounding.
         let half = 0.5 * skin - 1e-9 * support;
         // Maxima are exact whatever the split, so the parallel check stays deterministic.
+        // Periodic images move with their sources, and their state is stale until the periodic
+        // system refreshes it: only particles of their own count.
+        let images = self.image_slots > 0;
         let (d2max, v2max, finite) = self
             .pos
             .par_iter()
             .zip(&self.lists.pos_build)
             .zip(&self.vel)
+            .enumerate()
             .with_min_len(PAR_MIN_LEN)
             .fold(
                 || (0.0f64, 0.0f64, true),
-                |(d, v, ok), ((x, x0), u)| {
+                |(d, v, ok), (i, ((x, x0), u))| {
+                    if images && self.entity[i] == Entity::PLACEHOLDER {
+                        return (d, v, ok);
+                    }
                     let (d2, v2) = ((*x - *x0).length_squared(), u.length_squared());
                     (d.max(d2), v.max(v2), ok && d2.is_finite() && v2.is_finite())
                 },

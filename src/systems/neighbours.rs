@@ -104,6 +104,13 @@ pub fn rebuild_neighbours(
             health.fail(Failure::Neighbours(msg.into()));
             return;
         }
+        if a.image_slots > 0 {
+            // A re-sort here would move the images without the periodic system's map.
+            let msg = "a periodic run cannot keep its components behind the solver arrays \
+                       (ComponentSync::lazy): its positions are wrapped at the writeback";
+            health.fail(Failure::Neighbours(msg.into()));
+            return;
+        }
         true
     } else {
         scratch.ghost_src.clear();
@@ -113,9 +120,9 @@ pub fn rebuild_neighbours(
             && gather_in_place(a, scratch, &q)
             && (a.image_slots == 0 || !a.rebuild_due(params.support(), params.dt))
     };
-    // A periodic run that dropped its images sorts once, after the periodic system has added
-    // them anew (it then sets the ghost pairs too).
-    let defer = !same && a.image_slots > 0;
+    // A periodic run sorts once, after the periodic system has added the images anew (it then
+    // sets the ghost pairs too).
+    let defer = !same && a.defer_sort;
     if !same {
         gather_in_storage_order(a, scratch, &q);
     }
@@ -125,6 +132,7 @@ pub fn rebuild_neighbours(
     a.acc.clear();
     a.acc.resize(n, DVec2::ZERO);
     if defer {
+        a.sort_pending = true;
         return;
     }
     match a.refresh_neighbours(params.support(), params.dt, !same) {
@@ -265,6 +273,16 @@ fn gather_in_storage_order(a: &mut SolverArrays, scratch: &mut GatherScratch, q:
     a.slot_of.clear();
     a.image_slots = 0;
     scratch.set_rank((0..a.len() as u32).collect(), a.len());
+}
+
+/// System: fills the solver arrays from the components in query order, unsorted and without
+/// lists (the gather's slow path alone), for a layout rebuilt after a checkpoint's restore.
+pub fn gather_unsorted(
+    mut arrays: ResMut<SolverArrays>,
+    mut scratch: ResMut<GatherScratch>,
+    q: GatherQuery,
+) {
+    gather_in_storage_order(&mut arrays, &mut scratch, &q);
 }
 
 /// Fills the solver arrays from the components in a given slot order (a checkpoint's), with the

@@ -5,13 +5,15 @@
 //! wrapped back into the box after the writeback.
 
 use bevy_ecs::prelude::*;
+use bevy_ecs::system::RunSystemOnce;
 use glam::DVec2;
 
 use crate::ecs::components::Position;
 use crate::ecs::resources::SimParams;
+use crate::numerics::cell_grid::GridError;
 use crate::numerics::solver_arrays::SolverArrays;
 use crate::systems::health::{Failure, Health};
-use crate::systems::neighbours::GatherScratch;
+use crate::systems::neighbours::{GatherScratch, gather_unsorted};
 
 /// The periodic box and the images of the current step.
 #[derive(Resource, Clone, Debug, Default)]
@@ -39,18 +41,68 @@ pub fn add_periodic_images(
     mut scratch: ResMut<GatherScratch>,
 ) {
     let a = &mut *arrays;
-    if pb.lists_at == Some(a.lists.rebuilds) && a.image_slots == pb.images.len() {
+    let kept = pb.lists_at == Some(a.lists.rebuilds) && a.image_slots == pb.images.len();
+    if kept && !a.sort_pending {
         // The passes of the Neighbours set (shifting, surface detection) read the images.
         copy_sources(a, &pb.images);
         return;
     }
-    let support = params.support();
-    // Images must cover the support plus the lists' skin, up to a full skin of 0.3 support.
-    let reach = 1.3 * support;
+    if let Err(e) = images_and_sort(a, &mut pb, &mut scratch, params.support(), params.dt) {
+        health.fail(Failure::Neighbours(e.to_string()));
+    }
+}
+
+/// Appends the images of the particles now in the arrays (unsorted, as the gather left them),
+/// sorts everything once with new lists, and records the images, the gather's slot map and the
+/// ghost pairs for the sorted arrays.
+fn images_and_sort(
+    a: &mut SolverArrays,
+    pb: &mut PeriodicBox,
+    scratch: &mut GatherScratch,
+    support: f64,
+    dt: f64,
+) -> Result<(), GridError> {
     let n = a.len();
+    let new = images_of(a, pb, support);
+    for &(src, shift) in &new {
+        let s = src as usize;
+        a.entity.push(Entity::PLACEHOLDER);
+        a.kind.push(a.kind[s]);
+        a.fluid_mask.push(a.fluid_mask[s]);
+        a.pos.push(a.pos[s] + shift);
+        a.vel.push(a.vel[s]);
+        a.rho.push(a.rho[s]);
+        a.p.push(a.p[s]);
+        a.mass.push(a.mass[s]);
+        a.free_surface.push(a.free_surface[s]);
+        a.drho.push(0.0);
+        a.acc.push(DVec2::ZERO);
+    }
+    for v in [&mut a.pos0, &mut a.vel0] {
+        v.resize(a.pos.len(), DVec2::ZERO);
+    }
+    a.rho0.resize(a.pos.len(), 0.0);
+    a.refresh_neighbours(support, dt, true)?;
+    let moved = a.grid.slot_of_input();
+    pb.images.clear();
+    for (k, &(src, shift)) in new.iter().enumerate() {
+        pb.images.push((moved[n + k], moved[src as usize], shift));
+    }
+    scratch.follow_resort(moved, a.len());
+    scratch.set_ghost_pairs(a);
+    a.image_slots = new.len();
+    a.sort_pending = false;
+    pb.lists_at = Some(a.lists.rebuilds);
+    Ok(())
+}
+
+/// (source slot, shift) of every image the particles in the arrays need: those within the
+/// support plus a full skin (0.3 support) of a periodic edge.
+fn images_of(a: &SolverArrays, pb: &PeriodicBox, support: f64) -> Vec<(u32, DVec2)> {
+    let reach = 1.3 * support;
     let (lo, len) = (pb.lo, pb.len);
-    let mut new: Vec<(u32, DVec2)> = Vec::new();
-    for i in 0..n {
+    let mut new = Vec::new();
+    for i in 0..a.len() {
         let x = a.pos[i] - lo;
         let sx: &[f64] = match pb.wrap.0 {
             true if x.x < reach => &[0.0, 1.0],
@@ -70,41 +122,43 @@ pub fn add_periodic_images(
             }
         }
     }
-    for &(src, shift) in &new {
-        let s = src as usize;
-        a.entity.push(Entity::PLACEHOLDER);
-        a.kind.push(a.kind[s]);
-        a.fluid_mask.push(a.fluid_mask[s]);
-        a.pos.push(a.pos[s] + shift);
-        a.vel.push(a.vel[s]);
-        a.rho.push(a.rho[s]);
-        a.p.push(a.p[s]);
-        a.mass.push(a.mass[s]);
-        a.free_surface.push(a.free_surface[s]);
-        a.drho.push(0.0);
-        a.acc.push(DVec2::ZERO);
-    }
-    for v in [&mut a.pos0, &mut a.vel0] {
-        v.resize(a.pos.len(), DVec2::ZERO);
-    }
-    a.rho0.resize(a.pos.len(), 0.0);
-    match a.refresh_neighbours(support, params.dt, true) {
-        Err(e) => health.fail(Failure::Neighbours(e.to_string())),
-        Ok(_) => {
-            let moved = a.grid.slot_of_input();
-            pb.images.clear();
-            for (k, &(src, shift)) in new.iter().enumerate() {
-                pb.images.push((moved[n + k], moved[src as usize], shift));
+    new
+}
+
+/// After a checkpoint's restore, rebuilds the layout the interrupted run had: its last rebuild
+/// sorted the particles in query order at their positions of then, `pos_build` (in query order),
+/// with the images those positions gave. The same sort of the same input gives the same slots
+/// and lists; each slot then gets its current state back, so the next step reuses or rebuilds
+/// the lists exactly as the interrupted run would have.
+pub fn restore_images(world: &mut World, pos_build: &[DVec2]) -> Result<(), String> {
+    world
+        .run_system_once(gather_unsorted)
+        .map_err(|e| e.to_string())?;
+    let (support, dt) = {
+        let p = world.resource::<SimParams>();
+        (p.support(), p.dt)
+    };
+    world.resource_scope(|world, mut pb: Mut<PeriodicBox>| {
+        world.resource_scope(|world, mut scratch: Mut<GatherScratch>| {
+            let mut arrays = world.resource_mut::<SolverArrays>();
+            let a = &mut *arrays;
+            let n = a.len();
+            if pos_build.len() != n {
+                return Err(format!(
+                    "{} build positions for {n} particles",
+                    pos_build.len()
+                ));
             }
-            // The gather's map from query positions to slots follows the sort, and the ghost
-            // pairs are set for the sorted arrays (the gather leaves them to this sort when it
-            // dropped the images).
-            scratch.follow_resort(moved, a.len());
-            scratch.set_ghost_pairs(a);
-            a.image_slots = new.len();
-            pb.lists_at = Some(a.lists.rebuilds);
-        }
-    }
+            let now = std::mem::replace(&mut a.pos, pos_build.to_vec());
+            images_and_sort(a, &mut pb, &mut scratch, support, dt).map_err(|e| e.to_string())?;
+            let moved = a.grid.slot_of_input().to_vec();
+            for (k, x) in now.into_iter().enumerate() {
+                a.pos[moved[k] as usize] = x;
+            }
+            copy_sources(a, &pb.images);
+            Ok(())
+        })
+    })
 }
 
 /// Copies each image's state from its source (run before each stage's density).

@@ -60,6 +60,23 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
 }
 
 #[test]
+fn periodic_runs_resume_bit_identically_with_their_images() {
+    // The images are kept between rebuilds: the resumed run must rebuild the slots and lists
+    // the interrupted run kept. Taylor–Green with δ+ shifting; Poiseuille with no-slip walls.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    for (file, sets, split) in [
+        ("taylor_green.ron", ["spacing=0.05", "snapshots=[]"], 41),
+        ("poiseuille.ron", ["spacing=1e-4", "snapshots=[]"], 57),
+    ] {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let s = sph_ecs::scene::load(&root.join(file), &sets).unwrap().scene;
+        let ((ha, ba), (hc, bc)) = straight_and_resumed(&s, split, 150);
+        assert_eq!(ha, hc, "{file}: state hash after resume");
+        assert_eq!(ba, bc, "{file}: every saved bit");
+    }
+}
+
+#[test]
 fn verlet_and_adaptive_step_runs_resume_bit_identically() {
     // A split between two of Verlet's Euler steps: the history of the step before is needed.
     for sets in [
