@@ -5,7 +5,7 @@
 use glam::DVec2;
 
 use crate::numerics::kernel_correction::{GradientCorrection, Renormalised};
-use crate::numerics::pair_term::{Pair, PairTerm};
+use crate::numerics::pair_term::{Pair, PairTerm, base_pair_with};
 
 /// Continuity and pressure with ½(L_a + L_b) ∇W in place of ∇W.
 #[derive(Clone, Copy, Debug, Default)]
@@ -33,15 +33,7 @@ impl PairTerm for CorrectedGradient {
         drho_b: &mut f64,
         acc_b: &mut DVec2,
     ) {
-        let g = Renormalised.grad(p);
-        let arr = p.arrays;
-        let m_a = arr.mass[p.a];
-        let c = (arr.vel[p.a] - arr.vel[p.b]).dot(g);
-        *drho_a += p.m_b * c;
-        *drho_b += m_a * c;
-        let f = g * (arr.p_rho2[p.a] + arr.p_rho2[p.b]);
-        *acc_a -= f * p.m_b;
-        *acc_b += f * m_a;
+        base_pair_with(p, Renormalised.grad(p), (drho_a, acc_a), (drho_b, acc_b));
     }
     fn names(&self, out: &mut Vec<&'static str>) {
         out.push("renormalised ∇W in continuity and pressure");

@@ -9,7 +9,7 @@ use glam::DVec2;
 use crate::ecs::resources::SimParams;
 use crate::numerics::kernels::Kernel;
 use crate::numerics::moments::lattice_first_moment;
-use crate::numerics::pair_term::{Pair, PairTerm};
+use crate::numerics::pair_term::{Pair, PairTerm, base_pair_with};
 
 /// Adds (1/M − 1) times the loop's continuity and pressure terms, so the pass sums them with
 /// ∇W / M. M is isotropic on the square lattice (M_xx = M_yy, no off-diagonal): one constant
@@ -56,14 +56,7 @@ impl PairTerm for LatticeGradient {
         drho_b: &mut f64,
         acc_b: &mut DVec2,
     ) {
-        let a = p.arrays;
-        let m_a = a.mass[p.a];
-        let c = self.excess * (a.vel[p.a] - a.vel[p.b]).dot(p.grad);
-        *drho_a += p.m_b * c;
-        *drho_b += m_a * c;
-        let f = p.grad * (self.excess * (a.p_rho2[p.a] + a.p_rho2[p.b]));
-        *acc_a -= f * p.m_b;
-        *acc_b += f * m_a;
+        base_pair_with(p, p.grad * self.excess, (drho_a, acc_a), (drho_b, acc_b));
     }
     fn names(&self, out: &mut Vec<&'static str>) {
         out.push("lattice-normalised gradient");

@@ -189,6 +189,26 @@ impl<A: PairTerm, B: PairTerm> PairTerm for (A, B) {
     }
 }
 
+/// The continuity and pressure terms, m_b u_ab·g and −m_b (p_a/ρ_a² + p_b/ρ_b²) g, with gradient
+/// `g` in place of ∇W, added to both particles of a fluid pair (b's half: m_a and −g), for terms
+/// that replace or rescale the loop's own (a corrected or normalised gradient).
+#[inline(always)]
+pub fn base_pair_with(
+    p: &Pair,
+    g: DVec2,
+    (drho_a, acc_a): (&mut f64, &mut DVec2),
+    (drho_b, acc_b): (&mut f64, &mut DVec2),
+) {
+    let arr = p.arrays;
+    let m_a = arr.mass[p.a];
+    let c = (arr.vel[p.a] - arr.vel[p.b]).dot(g);
+    *drho_a += p.m_b * c;
+    *drho_b += m_a * c;
+    let f = g * (arr.p_rho2[p.a] + arr.p_rho2[p.b]);
+    *acc_a -= f * p.m_b;
+    *acc_b += f * m_a;
+}
+
 /// The names of a term list joined for the plan ("pressure only" when empty).
 pub fn term_names<T: PairTerm>(t: &T) -> String {
     let mut n = Vec::new();
