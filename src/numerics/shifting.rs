@@ -44,16 +44,7 @@ impl ShiftLaw {
     /// The weight 1 + R (W_ab/W(l0))^n of one pair's ∇W.
     #[inline(always)]
     pub fn pair_weight(&self, w: f64) -> f64 {
-        let x = w / self.w_l0;
-        // Sun et al.'s n = 4 squared twice, as powi does it, but inline: the library call was
-        // 4 % of a Taylor–Green run.
-        let xn = if self.n == 4 {
-            let x2 = x * x;
-            x2 * x2
-        } else {
-            x.powi(self.n)
-        };
-        1.0 + self.r * xn
+        1.0 + self.r * powi_inline(w / self.w_l0, self.n.unsigned_abs())
     }
 
     /// C h², m²: the factor of the concentration gradient. Sun's CFL·Ma·(2h)² is
@@ -73,6 +64,24 @@ impl ShiftLaw {
             dr = tangential(dr, n);
         }
         limit(dr, self.max_shift)
+    }
+}
+
+/// x^n by repeated squaring, inline: the operations of the runtime's `powi` for a power known
+/// only at run time (`__powidf2`), so the same bits without the library call (a branch that
+/// multiplied n = 4 inline was folded back into that call by the compiler).
+#[inline(always)]
+pub fn powi_inline(mut x: f64, mut n: u32) -> f64 {
+    let mut r = 1.0;
+    loop {
+        if n & 1 == 1 {
+            r *= x;
+        }
+        n /= 2;
+        if n == 0 {
+            return r;
+        }
+        x *= x;
     }
 }
 
@@ -121,6 +130,17 @@ mod tests {
         assert!((dr - DVec2::new(-0.001, 0.0)).length() < 1e-15);
         let big = l.shift(DVec2::new(100.0, 0.0), f, None);
         assert!((big.length() - 0.005).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_inline_power_has_the_bits_of_powi() {
+        // A power the compiler cannot see, as the scene's n is.
+        let ns: Vec<u32> = std::hint::black_box((0..=16).collect());
+        for &n in &ns {
+            for x in [0.0, 0.37, 0.5, 0.9999, 1.0, 1.3, 7.25e-3] {
+                assert_eq!(powi_inline(x, n).to_bits(), x.powi(n as i32).to_bits(), "{x}^{n}");
+            }
+        }
     }
 
     #[test]
