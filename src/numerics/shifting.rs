@@ -138,7 +138,11 @@ mod tests {
         let ns: Vec<u32> = std::hint::black_box((0..=16).collect());
         for &n in &ns {
             for x in [0.0, 0.37, 0.5, 0.9999, 1.0, 1.3, 7.25e-3] {
-                assert_eq!(powi_inline(x, n).to_bits(), x.powi(n as i32).to_bits(), "{x}^{n}");
+                assert_eq!(
+                    powi_inline(x, n).to_bits(),
+                    x.powi(n as i32).to_bits(),
+                    "{x}^{n}"
+                );
             }
         }
     }
