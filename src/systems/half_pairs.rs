@@ -26,6 +26,39 @@ const MIN_BLOCK: usize = 1024;
 /// 1,545-particle dam break has blocks for both threads.
 const PAR_MIN_SLOTS: usize = 512;
 
+/// The block length, in slots, of a pass over `n` slots whose writes reach `span` slots ahead:
+/// at least `span + 1` (a block writes only itself and the next), and fixed by the particles
+/// alone, so the sums come out the same on any thread count.
+pub(crate) fn half_block_len(n: usize, span: usize) -> usize {
+    (span + 1).max(MIN_BLOCK.min(n.div_ceil(8)))
+}
+
+/// Runs `row(i, lo, block)` for every slot i, where `block` is `data[lo..]` up to the end of the
+/// next block: blocks 0, 2, 4, … in parallel, then 1, 3, 5, … (the scheme of the module docs).
+pub(crate) fn in_half_blocks<S: Send>(
+    data: &mut [S],
+    span: usize,
+    row: impl Fn(usize, usize, &mut [S]) + Sync,
+) {
+    let n = data.len();
+    let block = half_block_len(n, span);
+    for phase in 0..2 {
+        let start = (phase * block).min(n);
+        let work = |(k, chunk): (usize, &mut [S])| {
+            let lo = start + 2 * block * k;
+            for i in lo..(lo + block).min(n) {
+                row(i, lo, chunk);
+            }
+        };
+        let d = &mut data[start..];
+        if n >= PAR_MIN_SLOTS && d.len() > 2 * block {
+            d.par_chunks_mut(2 * block).enumerate().for_each(work);
+        } else {
+            d.chunks_mut(2 * block).enumerate().for_each(work);
+        }
+    }
+}
+
 /// Fills `drho` and `acc` (one entry per slot) as the row-by-row loop does, visiting each pair
 /// once; `span` is [`SolverArrays::half_pair_span`].
 pub(crate) fn half_rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
@@ -40,7 +73,7 @@ pub(crate) fn half_rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
     let n = a.len();
     drho.fill(0.0);
     acc.fill(DVec2::ZERO);
-    let block = (span + 1).max(MIN_BLOCK.min(n.div_ceil(8)));
+    let block = half_block_len(n, span);
     for phase in 0..2 {
         let start = (phase * block).min(n);
         let work = |(k, (d, u)): (usize, (&mut [f64], &mut [DVec2]))| {

@@ -3,16 +3,20 @@
 //! [`ShiftLaw`], computed from the state at the start of the step for all particles before any
 //! moves (so the result does not depend on the order or the thread count). Near a free surface
 //! (the particle or a neighbour marked by the geometric detection) the shift loses its normal
-//! component, so the surface does not diffuse outwards; elsewhere it is applied whole.
+//! component, so the surface does not diffuse outwards; elsewhere it is applied whole. With
+//! valid neighbour lists each pair is visited once for both particles, in the pair pass's
+//! blocks; without them, row by row (the same sums, added in another order).
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rayon::prelude::*;
 
+use crate::ecs::components::Kind;
 use crate::ecs::resources::{SimParams, TimeStep};
 use crate::numerics::kernels::Kernel;
 use crate::numerics::shifting::{ShiftLaw, velocity_change};
 use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+use crate::systems::half_pairs::in_half_blocks;
 use crate::systems::periodic::{PeriodicBox, follow_sources};
 use crate::systems::surface_geometry::SurfaceGeometry;
 
@@ -26,30 +30,101 @@ fn max_speed(a: &SolverArrays) -> f64 {
         .reduce(|| 0.0, f64::max)
 }
 
-/// (δr, δu) of slot `i`.
-fn shift_of<K: Kernel>(
+/// One particle's sums for its shift: Σ V_b w_ab ∇W_ab (the weighted concentration gradient),
+/// Σ (u_b − u_a) V_b ⊗ ∇W_ab (the velocity gradient, by component), and whether it or a
+/// neighbour is on the free surface.
+#[derive(Clone, Copy, Debug, Default)]
+struct ShiftSums {
+    sum: DVec2,
+    grad_u: [DVec2; 2],
+    near: bool,
+}
+
+impl ShiftSums {
+    /// Adds neighbour b's part: ∇_a W_ab, V_b w_ab, (u_b − u_a) V_b and b's surface mark.
+    #[inline(always)]
+    fn add(&mut self, grad: DVec2, vol_w: f64, du: DVec2, surface_b: bool) {
+        self.sum += grad * vol_w;
+        self.grad_u[0] += grad * du.x;
+        self.grad_u[1] += grad * du.y;
+        self.near |= surface_b;
+    }
+
+    /// Adds the sums of another set of pairs.
+    #[inline(always)]
+    fn merge(&mut self, o: &ShiftSums) {
+        self.sum += o.sum;
+        self.grad_u[0] += o.grad_u[0];
+        self.grad_u[1] += o.grad_u[1];
+        self.near |= o.near;
+    }
+}
+
+/// The sums of slot `i` from its whole row (without valid lists).
+fn row_sums<K: Kernel>(
     a: &SolverArrays,
     kernel: &K,
     law: &ShiftLaw,
-    factor: f64,
-    geo: Option<&SurfaceGeometry>,
+    surface: Option<&[bool]>,
     i: usize,
-) -> (DVec2, DVec2) {
-    let (ua, mut sum, mut grad_u) = (a.vel[i], DVec2::ZERO, [DVec2::ZERO; 2]);
-    let mut near = geo.is_some_and(|g| g.surface[i]);
+) -> ShiftSums {
+    let ua = a.vel[i];
+    let mut s = ShiftSums {
+        near: surface.is_some_and(|f| f[i]),
+        ..Default::default()
+    };
     a.for_each_neighbour(i, kernel.support(), |b, rab, r| {
-        let grad = kernel.grad(rab, r);
         let vol = a.mass[b] / a.rho[b];
-        sum += grad * (vol * law.pair_weight(kernel.w(r)));
-        let du = (a.vel[b] - ua) * vol;
-        grad_u[0] += grad * du.x;
-        grad_u[1] += grad * du.y;
-        near |= geo.is_some_and(|g| g.surface[b]);
+        let w = law.pair_weight(kernel.w(r));
+        let surf = surface.is_some_and(|f| f[b]);
+        s.add(kernel.grad(rab, r), vol * w, (a.vel[b] - ua) * vol, surf);
     });
-    let normal = geo.filter(|_| near).map(|g| g.normal[i]);
-    let dr = law.shift(sum, factor, normal);
+    s
+}
+
+/// Every slot's sums, each pair visited once for both particles (as the pair pass does, with
+/// its blocks, so the same on any thread count); `span` is [`SolverArrays::half_pair_span`].
+fn half_sums<K: Kernel>(
+    a: &SolverArrays,
+    kernel: &K,
+    law: &ShiftLaw,
+    surface: Option<&[bool]>,
+    span: usize,
+) -> Vec<ShiftSums> {
+    let mut sums = vec![ShiftSums::default(); a.len()];
+    in_half_blocks(&mut sums, span, |i, lo, blk| {
+        if a.kind[i] == Kind::Ghost {
+            return;
+        }
+        let (ui, vol_i, fluid_i) = (a.vel[i], a.mass[i] / a.rho[i], a.is_real_fluid(i));
+        let surf_i = surface.is_some_and(|f| f[i]);
+        let mut own = ShiftSums {
+            near: surf_i,
+            ..Default::default()
+        };
+        a.for_each_half_neighbour(i, kernel.support(), |b, rab, r| {
+            let grad = kernel.grad(rab, r);
+            let w = law.pair_weight(kernel.w(r));
+            let du = a.vel[b] - ui;
+            if fluid_i {
+                let vol_b = a.mass[b] / a.rho[b];
+                own.add(grad, vol_b * w, du * vol_b, surface.is_some_and(|f| f[b]));
+            }
+            if a.is_real_fluid(b) {
+                // ∇_b W_ba = −∇_a W_ab and u_a − u_b = −du.
+                blk[b - lo].add(-grad, vol_i * w, -du * vol_i, surf_i);
+            }
+        });
+        blk[i - lo].merge(&own);
+    });
+    sums
+}
+
+/// (δr, δu) of a particle from its sums and its surface normal.
+fn move_of(law: &ShiftLaw, factor: f64, s: &ShiftSums, normal: Option<DVec2>) -> (DVec2, DVec2) {
+    let dr = law.shift(s.sum, factor, normal.filter(|_| s.near));
     let du = if law.velocity_correction {
-        velocity_change(grad_u, dr)
+        velocity_change(s.grad_u, dr)
     } else {
         DVec2::ZERO
     };
@@ -72,11 +147,23 @@ pub fn shifting_stage<K: Kernel>(
     };
     let factor = law.factor(u_max, dt);
     let a = &*arrays;
+    let surface = geo.map(|g| &g.surface[..]);
+    let sums: Vec<ShiftSums> = match a.half_pair_span(kernel.support()) {
+        Some(span) => half_sums(a, &kernel, law, surface, span),
+        None => (0..a.len())
+            .into_par_iter()
+            .with_min_len(PAR_MIN_LEN)
+            .map(|i| match a.is_real_fluid(i) {
+                true => row_sums(a, &kernel, law, surface, i),
+                false => ShiftSums::default(),
+            })
+            .collect(),
+    };
     let moves: Vec<(DVec2, DVec2)> = (0..a.len())
         .into_par_iter()
         .with_min_len(PAR_MIN_LEN)
         .map(|i| match a.is_real_fluid(i) {
-            true => shift_of(a, &kernel, law, factor, geo, i),
+            true => move_of(law, factor, &sums[i], geo.map(|g| g.normal[i])),
             false => (DVec2::ZERO, DVec2::ZERO),
         })
         .collect();

@@ -191,3 +191,68 @@ fn a_free_surface_without_detection_is_refused_and_the_plan_names_the_systems() 
         "{off}"
     );
 }
+
+#[test]
+fn each_pair_once_gives_the_row_by_row_shift_at_walls_ghosts_and_a_surface() {
+    use sph_ecs::ecs::components::Velocity;
+    use sph_ecs::numerics::solver_arrays::NeighbourMode;
+    // The block on its ghost-row floor, jostled and stirred, so every sum is uneven; with
+    // the lists the shift visits each pair once, in cells mode row by row.
+    let shifted = |mode: NeighbourMode| {
+        let mut w = TinyWorld::from_scene(&TinyWorld::scene(&[
+            "spacing=0.005",
+            "time_step=5e-5",
+            "column=(width: 0.06, height: 0.04)",
+            "h_ratio=1.3",
+            "kernel=WendlandC2",
+            "boundary=GhostRows(4)",
+            "surface_detection=Geometric",
+            "shifting=DeltaPlus((coefficient: Some(0.5), velocity_correction: true))",
+        ]));
+        let mut q = w.world.query::<(&Kind, &mut Position, &mut Velocity)>();
+        for (k, (kind, mut x, mut u)) in q.iter_mut(&mut w.world).enumerate() {
+            if *kind == Kind::Fluid {
+                let s = (k as f64 * 0.7548776662).fract() - 0.5;
+                let t = (k as f64 * 0.5698402910).fract() - 0.5;
+                x.0 += DVec2::new(s, t) * 0.001;
+                u.0 = DVec2::new(t, -s) * 0.2;
+            }
+        }
+        w.world.resource_mut::<SolverArrays>().mode = mode;
+        w.gather();
+        w.run(detect_surface_geometry::<WendlandC2>);
+        let a = w.world.resource::<SolverArrays>();
+        let listed = a.half_pair_span(0.0065 * 2.0).is_some();
+        let before: Vec<(bevy_ecs::entity::Entity, DVec2)> =
+            (0..a.len()).map(|i| (a.entity[i], a.pos[i])).collect();
+        w.run(shift_particles::<WendlandC2>);
+        let a = w.world.resource::<SolverArrays>();
+        let mut moves: Vec<(bevy_ecs::entity::Entity, DVec2, DVec2)> = before
+            .iter()
+            .enumerate()
+            .map(|(i, (e, x))| (*e, a.pos[i] - *x, a.vel[i]))
+            .collect();
+        moves.sort_by_key(|m| m.0);
+        (moves, listed)
+    };
+    let (once, listed) = shifted(NeighbourMode::default());
+    let (rows, cells_listed) = shifted(NeighbourMode::Cells);
+    assert!(listed && !cells_listed, "the two modes took the same path");
+    assert_eq!(once.len(), rows.len());
+    let largest = rows.iter().map(|m| m.1.length()).fold(0.0, f64::max);
+    assert!(
+        largest > 1e-6,
+        "the shift is too small to compare: {largest} m"
+    );
+    for (a, b) in once.iter().zip(&rows) {
+        assert_eq!(a.0, b.0);
+        assert!(
+            (a.1 - b.1).length() <= 1e-12 * largest,
+            "{:?}: shift {:?} against {:?}",
+            a.0,
+            a.1,
+            b.1
+        );
+        assert!((a.2 - b.2).length() <= 1e-12 * 0.2, "{:?}: velocity", a.0);
+    }
+}
