@@ -68,8 +68,8 @@ impl ShiftLaw {
 }
 
 /// x^n by repeated squaring, inline: the operations of the runtime's `powi` for a power known
-/// only at run time (`__powidf2`), so the same bits without the library call (a branch that
-/// multiplied n = 4 inline was folded back into that call by the compiler).
+/// only at run time (`__powidf2`), so the same bits for n ≥ 0 without the library call (a
+/// branch that multiplied n = 4 inline was folded back into that call by the compiler).
 #[inline(always)]
 pub fn powi_inline(mut x: f64, mut n: u32) -> f64 {
     let mut r = 1.0;

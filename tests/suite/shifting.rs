@@ -194,15 +194,19 @@ fn a_free_surface_without_detection_is_refused_and_the_plan_names_the_systems() 
 
 #[test]
 fn each_pair_once_gives_the_row_by_row_shift_at_walls_ghosts_and_a_surface() {
+    use bevy_ecs::entity::Entity;
     use sph_ecs::ecs::components::Velocity;
     use sph_ecs::numerics::solver_arrays::NeighbourMode;
-    // The block on its ghost-row floor, jostled and stirred, so every sum is uneven; with
-    // the lists the shift visits each pair once, in cells mode row by row.
+    // A 24 × 8 block on its ghost-row floor (over 512 slots, so the blocks run in parallel),
+    // jostled and stirred, so every sum is uneven; with the lists the shift visits each pair
+    // once, in cells mode row by row. Returns (entity, δr, δu) of each slot, the surface count
+    // and whether the lists were used.
     let shifted = |mode: NeighbourMode| {
         let mut w = TinyWorld::from_scene(&TinyWorld::scene(&[
             "spacing=0.005",
             "time_step=5e-5",
-            "column=(width: 0.06, height: 0.04)",
+            "tank=(length: 0.15, height: 0.08)",
+            "column=(width: 0.12, height: 0.04)",
             "h_ratio=1.3",
             "kernel=WendlandC2",
             "boundary=GhostRows(4)",
@@ -214,45 +218,66 @@ fn each_pair_once_gives_the_row_by_row_shift_at_walls_ghosts_and_a_surface() {
             if *kind == Kind::Fluid {
                 let s = (k as f64 * 0.7548776662).fract() - 0.5;
                 let t = (k as f64 * 0.5698402910).fract() - 0.5;
-                x.0 += DVec2::new(s, t) * 0.001;
+                x.0 += DVec2::new(s, t) * 4e-4;
                 u.0 = DVec2::new(t, -s) * 0.2;
             }
         }
         w.world.resource_mut::<SolverArrays>().mode = mode;
         w.gather();
         w.run(detect_surface_geometry::<WendlandC2>);
+        let surface = w.world.resource::<SurfaceGeometry>().surface.iter();
+        let surface = surface.filter(|s| **s).count();
         let a = w.world.resource::<SolverArrays>();
+        assert!(a.len() > 512, "{} slots", a.len());
         let listed = a.half_pair_span(0.0065 * 2.0).is_some();
-        let before: Vec<(bevy_ecs::entity::Entity, DVec2)> =
-            (0..a.len()).map(|i| (a.entity[i], a.pos[i])).collect();
+        let before: Vec<(Entity, DVec2, DVec2)> = (0..a.len())
+            .map(|i| (a.entity[i], a.pos[i], a.vel[i]))
+            .collect();
         w.run(shift_particles::<WendlandC2>);
         let a = w.world.resource::<SolverArrays>();
-        let mut moves: Vec<(bevy_ecs::entity::Entity, DVec2, DVec2)> = before
+        let mut moves: Vec<(Entity, DVec2, DVec2)> = before
             .iter()
             .enumerate()
-            .map(|(i, (e, x))| (*e, a.pos[i] - *x, a.vel[i]))
+            .map(|(i, (e, x, u))| (*e, a.pos[i] - *x, a.vel[i] - *u))
             .collect();
         moves.sort_by_key(|m| m.0);
-        (moves, listed)
+        (moves, surface, listed)
     };
-    let (once, listed) = shifted(NeighbourMode::default());
-    let (rows, cells_listed) = shifted(NeighbourMode::Cells);
+    let (once, surface, listed) = shifted(NeighbourMode::default());
+    let (rows, _, cells_listed) = shifted(NeighbourMode::Cells);
     assert!(listed && !cells_listed, "the two modes took the same path");
+    assert!(surface > 20, "only {surface} surface particles");
     assert_eq!(once.len(), rows.len());
     let largest = rows.iter().map(|m| m.1.length()).fold(0.0, f64::max);
+    let largest_du = rows.iter().map(|m| m.2.length()).fold(0.0, f64::max);
     assert!(
-        largest > 1e-6,
-        "the shift is too small to compare: {largest} m"
+        largest > 1e-6 && largest_du > 1e-6,
+        "too small to compare: {largest} m, {largest_du} m/s"
+    );
+    // Most shifts below the limit (0.05 h), so their length is compared, not the limit's.
+    let free = rows
+        .iter()
+        .filter(|m| m.1.length() > 0.0 && m.1.length() < 0.99 * largest);
+    assert!(
+        free.count() > rows.len() / 3,
+        "most shifts are at the limit"
     );
     for (a, b) in once.iter().zip(&rows) {
         assert_eq!(a.0, b.0);
+        let (dr, du) = ((a.1 - b.1).length(), (a.2 - b.2).length());
         assert!(
-            (a.1 - b.1).length() <= 1e-12 * largest,
+            dr <= 1e-12 * largest,
             "{:?}: shift {:?} against {:?}",
             a.0,
             a.1,
             b.1
         );
-        assert!((a.2 - b.2).length() <= 1e-12 * 0.2, "{:?}: velocity", a.0);
+        assert!(
+            du <= 1e-12 * largest_du,
+            "{:?}: δu {:?} against {:?}",
+            a.0,
+            a.2,
+            b.2
+        );
     }
 }
