@@ -255,12 +255,15 @@ fn each_pair_once_gives_the_row_by_row_shift_at_walls_ghosts_and_a_surface() {
         "too small to compare: {largest} m, {largest_du} m/s"
     );
     // Most shifts below the limit (0.05 h), so their length is compared, not the limit's.
+    let limit = 0.05 * 1.3 * 0.005;
+    let moved = rows.iter().filter(|m| m.1.length() > 0.0).count();
     let free = rows
         .iter()
-        .filter(|m| m.1.length() > 0.0 && m.1.length() < 0.99 * largest);
+        .filter(|m| (1e-300..0.99 * limit).contains(&m.1.length()));
+    let free = free.count();
     assert!(
-        free.count() > rows.len() / 3,
-        "most shifts are at the limit"
+        moved >= 192 && 2 * free > moved,
+        "{free} of {moved} shifts below the limit"
     );
     for (a, b) in once.iter().zip(&rows) {
         assert_eq!(a.0, b.0);
