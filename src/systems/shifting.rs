@@ -103,6 +103,11 @@ fn half_sums<K: Kernel>(
             ..Default::default()
         };
         a.for_each_half_neighbour(i, kernel.support(), |b, rab, r| {
+            let fluid_b = a.is_real_fluid(b);
+            // A pair of walls, ghosts or images shifts nobody (the rows never walked them).
+            if !fluid_i && !fluid_b {
+                return;
+            }
             let grad = kernel.grad(rab, r);
             let w = law.pair_weight(kernel.w(r));
             let du = a.vel[b] - ui;
@@ -110,7 +115,7 @@ fn half_sums<K: Kernel>(
                 let vol_b = a.mass[b] / a.rho[b];
                 own.add(grad, vol_b * w, du * vol_b, surface.is_some_and(|f| f[b]));
             }
-            if a.is_real_fluid(b) {
+            if fluid_b {
                 // ∇_b W_ba = −∇_a W_ab and u_a − u_b = −du.
                 blk[b - lo].add(-grad, vol_i * w, -du * vol_i, surf_i);
             }
