@@ -45,9 +45,12 @@ impl DiffusionTerm for NoDiffusion {
 }
 
 /// Brookshaw's Laplacian factor shared by the δ-SPH terms: 2 δ h C (r_ab·∇W)/(r² + η²) V_b.
+/// r² is |r_ab|² from r_ab itself, not the square of the root's r, and the division comes before
+/// the product with ∇W: so it runs beside the square root and the kernel instead of after them
+/// (the pair pass waits on that chain; measured in docs/PERFORMANCE.md).
 #[inline(always)]
-fn laplacian_weight(coef: f64, eta2: f64, vol_b: f64, rab: DVec2, r: f64, grad: DVec2) -> f64 {
-    coef * vol_b * rab.dot(grad) / (r * r + eta2)
+fn laplacian_weight(coef: f64, eta2: f64, vol_b: f64, rab: DVec2, grad: DVec2) -> f64 {
+    coef * vol_b / (rab.length_squared() + eta2) * rab.dot(grad)
 }
 
 /// Molteni & Colagrossi (2009): δ h C ∇²ρ. Drifts still-water pressure downward, because it
@@ -75,10 +78,10 @@ impl DiffusionTerm for MolteniColagrossi {
         _: f64,
         vol_b: f64,
         rab: DVec2,
-        r: f64,
+        _: f64,
         grad: DVec2,
     ) -> f64 {
-        (rho_a - rho_b) * laplacian_weight(self.coef, self.eta2, vol_b, rab, r, grad)
+        (rho_a - rho_b) * laplacian_weight(self.coef, self.eta2, vol_b, rab, grad)
     }
 }
 
@@ -117,7 +120,7 @@ impl DiffusionTerm for Fourtakas {
         y_b: f64,
         vol_b: f64,
         rab: DVec2,
-        r: f64,
+        _: f64,
         grad: DVec2,
     ) -> f64 {
         // Hydrostatic ρ_a − ρ_b of the hydrostatic start (18), ρ^H(y) = ρ0 (1 + k (H − y))^(1/γ),
@@ -129,7 +132,7 @@ impl DiffusionTerm for Fourtakas {
         let depth = self.depth - 0.5 * (y_a + y_b);
         let hydro =
             self.rho0 * self.inv_gamma * x * (1.0 + (self.inv_gamma - 1.0) * self.k * depth);
-        (rho_a - rho_b - hydro) * laplacian_weight(self.coef, self.eta2, vol_b, rab, r, grad)
+        (rho_a - rho_b - hydro) * laplacian_weight(self.coef, self.eta2, vol_b, rab, grad)
     }
 }
 

@@ -33,6 +33,7 @@ pub trait Kernel: Copy + Send + Sync + 'static {
 /// The paper's cubic spline, eq. (21): support 2h.
 #[derive(Clone, Copy, Debug)]
 pub struct CubicSpline {
+    h: f64,
     inv_h: f64,
     sigma: f64,
 }
@@ -42,6 +43,7 @@ impl Kernel for CubicSpline {
 
     fn new(h: f64) -> Self {
         CubicSpline {
+            h,
             inv_h: 1.0 / h,
             sigma: 10.0 / (7.0 * PI * h * h),
         }
@@ -80,6 +82,27 @@ impl Kernel for CubicSpline {
         } else {
             0.0
         }
+    }
+
+    /// As `rab * grad_factor(r)`, but the outer shell's 1/s is h·r/|r_ab|² with |r_ab|² from
+    /// r_ab: its division then runs beside the square root instead of after it, which the pair
+    /// pass waits on. Equal to the default within rounding.
+    #[inline(always)]
+    fn grad(&self, rab: DVec2, r: f64) -> DVec2 {
+        let s = r * self.inv_h;
+        let c = self.sigma * self.inv_h * self.inv_h;
+        // Finite at r = 0, where the inner shell is taken anyway.
+        let inv_r2 = 1.0 / rab.length_squared().max(f64::MIN_POSITIVE);
+        let t = 2.0 - s;
+        let outer = c * (-0.75 * t * t) * (self.h * r * inv_r2);
+        let f = if s < 1.0 {
+            c * (-3.0 + 2.25 * s)
+        } else if s < 2.0 {
+            outer
+        } else {
+            0.0
+        };
+        rab * f
     }
 }
 
@@ -270,6 +293,26 @@ mod tests {
     fn gradients_match_finite_differences() {
         check_gradient(CubicSpline::new(0.004), 0.004);
         check_gradient(WendlandC2::new(0.004), 0.004);
+    }
+
+    #[test]
+    fn cubic_vector_gradient_is_the_factor_times_r_ab() {
+        // The override takes 1/s as h·r/|r_ab|²: the same as r_ab · grad_factor(r) to rounding,
+        // in both shells, at r = 0 and beyond the support.
+        let h = 0.004;
+        let k = CubicSpline::new(h);
+        let scale = k.normalisation() / (h * h);
+        assert_eq!(k.grad(DVec2::ZERO, 0.0), DVec2::ZERO);
+        for i in 1..=250 {
+            let q = 0.01 * i as f64;
+            let rab = DVec2::from_angle(0.37 * i as f64) * (q * h);
+            let r = rab.length();
+            let (g, want) = (k.grad(rab, r), rab * k.grad_factor(r));
+            assert!(
+                (g - want).length() <= 1e-14 * scale * r,
+                "q = {q}: {g} against {want}"
+            );
+        }
     }
 
     #[test]

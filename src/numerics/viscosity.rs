@@ -68,11 +68,12 @@ impl Laminar {
         density_factor: f64,
         uab: DVec2,
         rab: DVec2,
-        r: f64,
         grad: DVec2,
         fluid_b: f64,
     ) -> DVec2 {
-        uab * (fluid_b * m_b * self.two_mu / density_factor * rab.dot(grad) / (r * r + self.eta2))
+        // One division, of scalars known before the square root: it overlaps the kernel's chain.
+        let d = density_factor * (rab.length_squared() + self.eta2);
+        uab * (fluid_b * m_b * self.two_mu / d * rab.dot(grad))
     }
 }
 
@@ -93,12 +94,12 @@ impl ViscousTerm for PaperLaminar {
         rho_b: f64,
         uab: DVec2,
         rab: DVec2,
-        r: f64,
+        _: f64,
         grad: DVec2,
         fluid_b: f64,
     ) -> DVec2 {
         let s = rho_a + rho_b;
-        self.0.term(m_b, s * s, uab, rab, r, grad, fluid_b)
+        self.0.term(m_b, s * s, uab, rab, grad, fluid_b)
     }
 }
 
@@ -119,11 +120,11 @@ impl ViscousTerm for Morris {
         rho_b: f64,
         uab: DVec2,
         rab: DVec2,
-        r: f64,
+        _: f64,
         grad: DVec2,
         fluid_b: f64,
     ) -> DVec2 {
-        self.0.term(m_b, rho_a * rho_b, uab, rab, r, grad, fluid_b)
+        self.0.term(m_b, rho_a * rho_b, uab, rab, grad, fluid_b)
     }
 }
 
@@ -151,13 +152,15 @@ impl ViscousTerm for Artificial {
         rho_b: f64,
         uab: DVec2,
         rab: DVec2,
-        r: f64,
+        _: f64,
         grad: DVec2,
         _: f64,
     ) -> DVec2 {
         // Only approaching pairs (u·r < 0) are damped; min() keeps the loop branch-free.
         let ur = uab.dot(rab).min(0.0);
-        let pi = -self.alpha_c_h * ur / (0.5 * (rho_a + rho_b) * (r * r + self.eta2));
+        // |r_ab|² from r_ab, not r: Π then does not wait on the square root.
+        let pi =
+            -self.alpha_c_h * ur / (0.5 * (rho_a + rho_b) * (rab.length_squared() + self.eta2));
         -grad * (m_b * pi)
     }
 }
