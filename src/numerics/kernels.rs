@@ -33,19 +33,27 @@ pub trait Kernel: Copy + Send + Sync + 'static {
 /// The paper's cubic spline, eq. (21): support 2h.
 #[derive(Clone, Copy, Debug)]
 pub struct CubicSpline {
-    h: f64,
     inv_h: f64,
     sigma: f64,
+    /// σ/h², with 2.25 σ/h² and −0.75 σ/h: the gradient's constants, folded once so the pair
+    /// pass's chain from the square root to ∇W is two or three products long.
+    grad_c: f64,
+    grad_c1: f64,
+    grad_outer: f64,
 }
 
 impl Kernel for CubicSpline {
     const NAME: &'static str = "cubic spline";
 
     fn new(h: f64) -> Self {
+        let sigma = 10.0 / (7.0 * PI * h * h);
+        let grad_c = sigma / (h * h);
         CubicSpline {
-            h,
             inv_h: 1.0 / h,
-            sigma: 10.0 / (7.0 * PI * h * h),
+            sigma,
+            grad_c,
+            grad_c1: 2.25 * grad_c,
+            grad_outer: -0.75 * sigma / h,
         }
     }
 
@@ -90,13 +98,13 @@ impl Kernel for CubicSpline {
     #[inline(always)]
     fn grad(&self, rab: DVec2, r: f64) -> DVec2 {
         let s = r * self.inv_h;
-        let c = self.sigma * self.inv_h * self.inv_h;
         // Finite at r = 0, where the inner shell is taken anyway.
         let inv_r2 = 1.0 / rab.length_squared().max(f64::MIN_POSITIVE);
         let t = 2.0 - s;
-        let outer = c * (-0.75 * t * t) * (self.h * r * inv_r2);
+        // −0.75 σ/h² t²/s = t² · (−0.75 σ/h) r/|r_ab|²: the second factor does not wait on t.
+        let outer = (t * t) * (self.grad_outer * r * inv_r2);
         let f = if s < 1.0 {
-            c * (-3.0 + 2.25 * s)
+            self.grad_c1 * s - 3.0 * self.grad_c
         } else if s < 2.0 {
             outer
         } else {
@@ -111,15 +119,21 @@ impl Kernel for CubicSpline {
 pub struct WendlandC2 {
     inv_h: f64,
     sigma: f64,
+    /// 0.5/h and −5σ/h², folded once (see `grad_factor`).
+    half_inv_h: f64,
+    grad_c: f64,
 }
 
 impl Kernel for WendlandC2 {
     const NAME: &'static str = "Wendland C2";
 
     fn new(h: f64) -> Self {
+        let sigma = 7.0 / (4.0 * PI * h * h);
         WendlandC2 {
             inv_h: 1.0 / h,
-            sigma: 7.0 / (4.0 * PI * h * h),
+            sigma,
+            half_inv_h: 0.5 / h,
+            grad_c: -5.0 * sigma / (h * h),
         }
     }
 
@@ -144,10 +158,11 @@ impl Kernel for WendlandC2 {
 
     #[inline(always)]
     fn grad_factor(&self, r: f64) -> f64 {
-        let q = r * self.inv_h;
-        if q < 2.0 {
-            let t = 1.0 - 0.5 * q;
-            -5.0 * self.sigma * self.inv_h * self.inv_h * t * t * t
+        // t = 1 − q/2 > 0 inside the support; (c t)(t t) is two products deep after t, so the
+        // pair pass waits less between the square root and ∇W.
+        let t = 1.0 - r * self.half_inv_h;
+        if t > 0.0 {
+            (self.grad_c * t) * (t * t)
         } else {
             0.0
         }
