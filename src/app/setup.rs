@@ -111,6 +111,32 @@ pub fn build_base<K: Kernel>(s: &Scene) -> World {
     world
 }
 
+/// Entity indices below the particles' that stay free for the resources inserted after them.
+///
+/// bevy 0.20 keeps each resource on an entity of its own, in a sparse set whose index array is as
+/// long as that entity's index: a resource spawned behind a million particles cost 4 MB (about
+/// 75 B per particle over the built-in resources, docs/PERFORMANCE.md). Past this many, later
+/// resources take fresh indices again: dearer, never wrong.
+pub const LOW_INDICES: usize = 256;
+
+/// bevy hands out the last 128 freed indices only after more are freed; holding this many more
+/// leaves [`LOW_INDICES`] ready at once.
+const ALLOCATOR_LOCAL_FREE: usize = 128;
+
+/// Spawns the empty entities whose indices [`release_low_indices`] frees after the particles.
+fn hold_low_indices(world: &mut World) -> Vec<Entity> {
+    (0..LOW_INDICES + ALLOCATOR_LOCAL_FREE)
+        .map(|_| world.spawn_empty().id())
+        .collect()
+}
+
+/// Despawns the held entities, so the resources inserted next reuse their low indices.
+fn release_low_indices(world: &mut World, held: Vec<Entity>) {
+    for e in held {
+        world.despawn(e);
+    }
+}
+
 /// The optional parts of the physics a scene switches on.
 pub fn scene_features(s: &Scene, has_ghosts: bool) -> Features {
     Features {
@@ -213,6 +239,7 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams, mass: f
         };
         (Density(rho), Pressure(eos.pressure(rho)))
     };
+    let held = hold_low_indices(world);
     let n_fluid = spawn_fluid(world, s, &eos, mass, &state);
     let nl = (s.tank.length / l0).round() as i64;
     let nh = (s.tank.height / l0).round() as i64;
@@ -225,13 +252,19 @@ pub fn spawn_particles(world: &mut World, s: &Scene, params: &SimParams, mass: f
             (spawn_layer_walls(world, s, layers, mass, &state), 0)
         }
     };
-    if !s.obstacles.is_empty() {
-        let (w, g) = spawn_scene_obstacles(world, s, params.kernel_support, mass, &state);
+    let obstacles = (!s.obstacles.is_empty()).then(|| {
+        let (w, g, set) = spawn_scene_obstacles(world, s, params.kernel_support, mass, &state);
         n_wall += w;
         n_ghost += g;
-    }
+        set
+    });
     if s.density_scheme == crate::scene::DensityScheme::Summation {
         masses_for_summation(world, s.rho0);
+    }
+    release_low_indices(world, held);
+    if let Some(set) = obstacles {
+        world.insert_resource(set);
+        world.insert_resource(crate::systems::obstacles::ObstacleLoads::default());
     }
     if !s.gauges.is_empty() || !s.obstacles.is_empty() {
         world.insert_resource(crate::systems::gauges::GaugeLog {
@@ -354,14 +387,15 @@ fn spawn_layer_walls(
     n
 }
 
-/// The scene's obstacles, with the walls' kind of layers; returns the (wall, ghost) counts.
+/// The scene's obstacles, with the walls' kind of layers; returns the (wall, ghost) counts and
+/// the obstacles' particle sets.
 fn spawn_scene_obstacles(
     world: &mut World,
     s: &Scene,
     support: f64,
     mass: f64,
     state: &StartState,
-) -> (usize, usize) {
+) -> (usize, usize, crate::systems::obstacles::ObstacleSet) {
     let l0 = s.spacing;
     let ghosts = matches!(s.boundary, Boundary::GhostRows(_));
     // Without walls, enough layers to cover the kernel's support.

@@ -1,5 +1,7 @@
 //! Measurements of a snapshot: surge front, residual column height, energies, extremes.
 
+use std::borrow::Cow;
+
 use glam::DVec2;
 
 use crate::ecs::components::Kind;
@@ -38,11 +40,8 @@ pub struct Sample {
 
 /// Measures a snapshot with its particles' masses; `l0` is the spacing, `g` gravity (m/s²).
 pub fn sample(snap: &Snapshot, l0: f64, g: f64) -> Sample {
-    let fluid: Vec<usize> = (0..snap.len())
-        .filter(|&i| snap.kind[i] == Kind::Fluid)
-        .collect();
-    let pos: Vec<DVec2> = fluid.iter().map(|&i| snap.position[i]).collect();
-    let connected = connected_mask(&pos, 2.0 * l0);
+    let fluid = || (0..snap.len()).filter(|&i| snap.kind[i] == Kind::Fluid);
+    let connected = connected_mask(&fluid_positions(snap, fluid()), 2.0 * l0);
     let mut s = Sample {
         t: snap.time,
         tn: snap.tn,
@@ -51,7 +50,7 @@ pub fn sample(snap: &Snapshot, l0: f64, g: f64) -> Sample {
         ..Default::default()
     };
     // Fixed order, one thread: the same sums whatever the thread count.
-    for (k, &i) in fluid.iter().enumerate() {
+    for (k, i) in fluid().enumerate() {
         let (x, u, rho, mass) = (
             snap.position[i],
             snap.velocity[i],
@@ -70,7 +69,7 @@ pub fn sample(snap: &Snapshot, l0: f64, g: f64) -> Sample {
             }
         }
     }
-    if fluid.is_empty() {
+    if connected.is_empty() {
         s.rho_min = 0.0;
         s.rho_max = 0.0;
     }
@@ -90,6 +89,17 @@ pub fn elastic_energy(snap: &Snapshot, params: &SimParams) -> f64 {
             snap.mass[i] * e
         })
         .sum()
+}
+
+/// The positions of the fluid (`fluid`: its indices in order): borrowed when the fluid comes first (as
+/// `Simulation::snapshot` orders it), so a sample of a large run copies no positions.
+fn fluid_positions(snap: &Snapshot, fluid: impl Iterator<Item = usize>) -> Cow<'_, [DVec2]> {
+    let kind = &snap.kind[..snap.len()];
+    let lead = kind.iter().take_while(|&&k| k == Kind::Fluid).count();
+    if kind[lead..].iter().all(|&k| k != Kind::Fluid) {
+        return Cow::Borrowed(&snap.position[..lead]);
+    }
+    Cow::Owned(fluid.map(|i| snap.position[i]).collect())
 }
 
 /// For each point, whether another point lies within `radius`.
@@ -155,5 +165,39 @@ mod tests {
             "{}",
             m.e_pot
         );
+    }
+
+    #[test]
+    fn walls_among_the_fluid_change_nothing() {
+        // Fluid first borrows the positions; walls in between take the copying path.
+        let l0 = 0.01;
+        let pts = [(0.005, 0.005), (0.015, 0.005), (0.3, 0.005), (0.005, 0.015)];
+        let fluid_first = snap(&pts);
+        let mut mixed = snap(&[(0.1, 0.0), pts[0], pts[1], (0.0, 0.2), pts[2], pts[3]]);
+        mixed.kind[0] = Kind::Wall;
+        mixed.kind[3] = Kind::Ghost;
+        // As `Simulation::snapshot` orders them: fluid, then a wall beside the lone particle
+        // (which must not make it the front) and a ghost.
+        let mut ordered = snap(&[pts[0], pts[1], pts[2], pts[3], (0.31, 0.005), (0.0, -0.01)]);
+        ordered.kind[4] = Kind::Wall;
+        ordered.kind[5] = Kind::Ghost;
+        let (a, b) = (sample(&fluid_first, l0, 9.81), sample(&mixed, l0, 9.81));
+        assert_eq!(a, b);
+        assert_eq!(a, sample(&ordered, l0, 9.81));
+        assert!((a.front - 0.02).abs() < 1e-12, "front {}", a.front);
+        assert!(
+            (a.column_height - 0.02).abs() < 1e-12,
+            "{}",
+            a.column_height
+        );
+    }
+
+    #[test]
+    fn a_snapshot_without_fluid_has_no_front_and_zero_density_bounds() {
+        let mut s = snap(&[(0.005, 0.005), (0.015, 0.005)]);
+        s.kind = vec![Kind::Wall, Kind::Ghost];
+        let m = sample(&s, 0.01, 9.81);
+        assert_eq!((m.front, m.column_height, m.e_kin), (0.0, 0.0, 0.0));
+        assert_eq!((m.rho_min, m.rho_max), (0.0, 0.0));
     }
 }

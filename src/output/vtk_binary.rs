@@ -20,6 +20,10 @@ pub const BLOCK_SIZE: usize = 32 * 1024;
 /// Values per rayon task when packing: enough that the task overhead does not show.
 const PACK_MIN: usize = 4096;
 
+/// Particles from which the arrays are encoded one after another: past ~30 blocks per array the
+/// blocks keep both threads busy, and the raw arrays held at once drop from 43 to 12 B per particle.
+const ONE_ARRAY_AT_A_TIME: usize = 1 << 16;
+
 /// Input bytes per rayon task when base64-encoding; a multiple of 3, so chunks encode alone.
 const BASE64_CHUNK: usize = 3 * 16 * 1024;
 
@@ -137,11 +141,14 @@ fn pack<const W: usize>(n: usize, value: impl Fn(usize) -> [u8; W] + Sync) -> Ve
 /// Writes `snap` as a binary VTK UnstructuredGrid; lengths are checked by the caller.
 pub fn write_binary_to(w: &mut dyn Write, snap: &Snapshot) -> io::Result<()> {
     let n = snap.len();
-    // Arrays are encoded in parallel as well as their blocks: a small snapshot has one block each.
-    let encoded: Vec<String> = Array::ALL
-        .par_iter()
-        .map(|a| encode_array(&a.bytes(snap)))
-        .collect();
+    let encode = |a: &Array| encode_array(&a.bytes(snap));
+    // A small snapshot has one block per array, so its arrays are encoded in parallel; a large one
+    // one array at a time (each in parallel blocks), holding one raw array instead of all nine.
+    let encoded: Vec<String> = if n >= ONE_ARRAY_AT_A_TIME {
+        Array::ALL.iter().map(encode).collect()
+    } else {
+        Array::ALL.par_iter().map(encode).collect()
+    };
     let arrays: Vec<(Array, String)> = Array::ALL.into_iter().zip(encoded).collect();
     let (points, rest) = arrays.split_at(1);
     let (cells, point_data) = rest.split_at(3);
@@ -404,5 +411,41 @@ mod tests {
         assert_eq!(Array::Offsets.vtk_type(i32::MAX as usize + 1), "Int64");
         let raw = indices(3, 1);
         assert_eq!(raw, [1, 0, 0, 0, 2, 0, 0, 0, 3, 0, 0, 0]);
+    }
+
+    #[test]
+    fn a_large_snapshot_encoded_array_by_array_decodes_to_its_values() {
+        use crate::ecs::components::Kind;
+        use glam::DVec2;
+        let n = ONE_ARRAY_AT_A_TIME + 5;
+        let x = |i: usize| DVec2::new(i as f64 * 1e-3, -(i as f64) * 2e-3);
+        let snap = Snapshot {
+            position: (0..n).map(x).collect(),
+            velocity: (0..n).map(|i| x(i) * 3.0).collect(),
+            density: (0..n).map(|i| 1000.0 + i as f64 * 0.25).collect(),
+            pressure: (0..n).map(|i| i as f64).collect(),
+            kind: (0..n).map(|i| [Kind::Fluid, Kind::Wall][i % 2]).collect(),
+            free_surface: (0..n).map(|i| i % 3 == 0).collect(),
+            ..Snapshot::default()
+        };
+        let mut out = Vec::new();
+        write_binary_to(&mut out, &snap).unwrap();
+        let xml = String::from_utf8(out).unwrap();
+        let raw = |name: &str| decode_array(text_of(&xml, name)).1;
+        let f32_at = |bytes: &[u8], k: usize| {
+            f32::from_le_bytes(bytes[4 * k..4 * k + 4].try_into().unwrap())
+        };
+        let (points, pressure) = (raw("Points"), raw("pressure"));
+        assert_eq!(points.len(), 12 * n);
+        let last = n - 1;
+        assert_eq!(f32_at(&points, 3 * last + 1), x(last).y as f32);
+        assert_eq!(f32_at(&pressure, last), last as f32);
+        assert_eq!(raw("kind")[last - 1], Kind::Wall.code());
+        assert_eq!(raw("free_surface")[..4], [1, 0, 0, 1]);
+        let offsets = raw("offsets");
+        assert_eq!(
+            i32::from_le_bytes(offsets[4 * last..].try_into().unwrap()),
+            n as i32
+        );
     }
 }

@@ -67,7 +67,9 @@ pub fn obstacle_loads(
     }
 }
 
-/// Spawns the obstacles' particles; returns the (wall, ghost) counts. `ghosts` says whether the
+/// Spawns the obstacles' particles; returns the (wall, ghost) counts and which particles form
+/// each obstacle, for the caller to insert (with [`ObstacleLoads`]) once the particles are all
+/// spawned (see `setup::LOW_INDICES` for why). `ghosts` says whether the
 /// scene uses the paper's boundary (ghost layers inside) or wall-particle layers; `state` gives
 /// the initial density and pressure at a point (hydrostatic under the water).
 #[allow(clippy::too_many_arguments)]
@@ -80,7 +82,7 @@ pub fn spawn_obstacles(
     mass: f64,
     state: &dyn Fn(DVec2) -> (Density, Pressure),
     keep: &dyn Fn(DVec2) -> bool,
-) -> (usize, usize) {
+) -> (usize, usize, ObstacleSet) {
     let (mut n_wall, mut n_ghost) = (0, 0);
     let mut set = ObstacleSet::default();
     for (k, shape) in shapes.iter().enumerate() {
@@ -146,9 +148,7 @@ pub fn spawn_obstacles(
         set.members.push(members);
         set.centre.push(shape.centre());
     }
-    world.insert_resource(set);
-    world.insert_resource(ObstacleLoads::default());
-    (n_wall, n_ghost)
+    (n_wall, n_ghost, set)
 }
 
 #[cfg(test)]

@@ -216,3 +216,51 @@ fn a_checkpoint_resumes_only_into_a_program_with_the_same_systems() {
         other => panic!("expected a refusal, got {:?}", other.err()),
     }
 }
+
+/// A program's own resource, inserted when its plugin builds (after the particles).
+#[derive(Resource, Default)]
+struct Tally;
+
+struct TallyPlugin;
+
+impl SphPlugin for TallyPlugin {
+    fn name(&self) -> &'static str {
+        "tally"
+    }
+    fn build(&self, world: &mut World) {
+        world.init_resource::<Tally>();
+    }
+}
+
+#[test]
+fn resources_take_entity_indices_below_the_particles() {
+    // bevy 0.20 sizes each resource's sparse set by its entity's index: one behind a million
+    // particles costs 4 MB. The built-in resources and a plugin's must sit below every particle,
+    // also with obstacles (whose resources are filled while they spawn) and after a step.
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for file in ["scenes/dambreak.ron", "scenes/dambreak_obstacle.ron"] {
+        let scene = sph_ecs::scene::load(&root.join(file), &[]).unwrap().scene;
+        let app = SphApp::new().add_plugins(TallyPlugin);
+        let mut sim = Simulation::from_app(&app, &scene).unwrap();
+        sim.step().unwrap();
+        let world = &mut sim.world;
+        let resources: Vec<u32> = world
+            .resource_entities()
+            .iter()
+            .map(|(_, e)| e.index_u32())
+            .collect();
+        assert!(world.get_resource::<Tally>().is_some());
+        assert!(
+            resources.len() > 20,
+            "{file}: {} resources",
+            resources.len()
+        );
+        let mut kinds = world.query_filtered::<Entity, With<sph_ecs::ecs::components::Kind>>();
+        let lowest_particle = kinds.iter(world).map(|e| e.index_u32()).min().unwrap();
+        let highest_resource = *resources.iter().max().unwrap();
+        assert!(
+            highest_resource < lowest_particle,
+            "{file}: a resource at index {highest_resource}, the first particle at {lowest_particle}"
+        );
+    }
+}
