@@ -364,27 +364,29 @@ impl SolverArrays {
         // Periodic images move with their sources, and their state is stale until the periodic
         // system refreshes it: only particles of their own count.
         let images = self.image_slots > 0;
-        let (d2max, v2max, finite) = self
-            .pos
-            .par_iter()
-            .zip(&self.lists.pos_build)
-            .zip(&self.vel)
-            .enumerate()
-            .with_min_len(PAR_MIN_LEN)
-            .fold(
-                || (0.0f64, 0.0f64, true),
-                |(d, v, ok), (i, ((x, x0), u))| {
-                    if images && self.entity[i] == Entity::PLACEHOLDER {
-                        return (d, v, ok);
-                    }
-                    let (d2, v2) = ((*x - *x0).length_squared(), u.length_squared());
-                    (d.max(d2), v.max(v2), ok && d2.is_finite() && v2.is_finite())
-                },
-            )
-            .reduce(
-                || (0.0, 0.0, true),
-                |a, b| (a.0.max(b.0), a.1.max(b.1), a.2 && b.2),
-            );
+        type Moved<'a> = (usize, ((&'a DVec2, &'a DVec2), &'a DVec2));
+        let visit = |(d, v, ok): (f64, f64, bool), (i, ((x, x0), u)): Moved| {
+            if images && self.entity[i] == Entity::PLACEHOLDER {
+                return (d, v, ok);
+            }
+            let (d2, v2) = ((*x - *x0).length_squared(), u.length_squared());
+            (d.max(d2), v.max(v2), ok && d2.is_finite() && v2.is_finite())
+        };
+        let start = (0.0f64, 0.0f64, true);
+        let moved = self.pos.iter().zip(&self.lists.pos_build).zip(&self.vel);
+        let (d2max, v2max, finite) = if n < PAR_MIN_LEN {
+            // A plain loop on small runs: rayon's zipped producers cost more than the check.
+            moved.enumerate().fold(start, visit)
+        } else {
+            self.pos
+                .par_iter()
+                .zip(&self.lists.pos_build)
+                .zip(&self.vel)
+                .enumerate()
+                .with_min_len(PAR_MIN_LEN)
+                .fold(|| start, visit)
+                .reduce(|| start, |a, b| (a.0.max(b.0), a.1.max(b.1), a.2 && b.2))
+        };
         let reach = d2max.sqrt() + 0.5 * dt * v2max.sqrt() + self.move_allowance;
         !(finite && reach <= half)
     }

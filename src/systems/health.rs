@@ -110,6 +110,43 @@ fn particle_check(a: &SolverArrays, l: &Limits, i: usize) -> Option<String> {
     None
 }
 
+/// Whether every slot passes [`particle_check`] without its spacing check (the usual verdict),
+/// in one pass over the slices with no message and no call per particle: on the paper's
+/// 1,545-particle run the per-particle calls cost 8 % of the run's instructions. The conditions
+/// are `particle_check`'s, in branch-free form; a test holds the two together.
+fn all_pass(a: &SolverArrays, l: &Limits) -> bool {
+    let n = a.len();
+    if n < PAR_MIN_LEN {
+        (0..n).all(|i| slot_passes(a, l, i))
+    } else {
+        let pass = |i| slot_passes(a, l, i);
+        (0..n).into_par_iter().with_min_len(PAR_MIN_LEN).all(pass)
+    }
+}
+
+/// [`particle_check`]'s verdict on slot `i` without its spacing check (see [`all_pass`]).
+#[inline(always)]
+fn slot_passes(a: &SolverArrays, l: &Limits, i: usize) -> bool {
+    let (x, u, r, p) = (a.pos[i], a.vel[i], a.rho[i], a.p[i]);
+    let finite = |v: f64| v.abs() < f64::INFINITY;
+    if !(finite(x.x) & finite(x.y) & finite(u.x) & finite(u.y) & finite(r) & finite(p)) {
+        return false;
+    }
+    let k = a.kind[i];
+    if k == Kind::Ghost || (a.image_slots > 0 && a.entity[i] == Entity::PLACEHOLDER) {
+        return true;
+    }
+    let lo = if a.free_surface[i] {
+        r > 0.0
+    } else {
+        r >= l.rho_lo
+    };
+    let band = lo & (r <= l.rho_hi);
+    let inside = (x.x >= l.lo.x) & (x.y >= l.lo.y) & (x.x <= l.hi.x) & (x.y <= l.hi.y);
+    let fluid_ok = inside & (u.x * u.x + u.y * u.y <= l.speed2);
+    band & (k != Kind::Fluid || fluid_ok)
+}
+
 /// The slots that fail a check, with the check, in slot order (the same verdict on any thread
 /// count): the per-particle part of [`check_health`], on the arrays alone.
 pub fn failing_particles(
@@ -118,6 +155,9 @@ pub fn failing_particles(
     params: &SimParams,
 ) -> Vec<(usize, String)> {
     let limits = Limits::new(config, params);
+    if limits.min_dist == 0.0 && all_pass(a, &limits) {
+        return Vec::new();
+    }
     (0..a.len())
         .into_par_iter()
         .with_min_len(PAR_MIN_LEN)
@@ -316,4 +356,86 @@ pub fn install_finite_checks(world: &mut World) {
             };
         }
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn limits() -> Limits {
+        Limits {
+            lo: DVec2::ZERO,
+            hi: DVec2::new(1.0, 1.0),
+            rho_lo: 900.0,
+            rho_hi: 1100.0,
+            speed2: 4.0,
+            speed: 2.0,
+            min_dist: 0.0,
+        }
+    }
+
+    /// `n` particles that pass, cycling fluid, wall, ghost; every fourth is a free-surface one.
+    fn passing(n: usize, images: bool) -> SolverArrays {
+        let kinds = [Kind::Fluid, Kind::Wall, Kind::Ghost];
+        let mut a = SolverArrays {
+            entity: (0..n as u32)
+                .map(Entity::from_raw_u32)
+                .map(Option::unwrap)
+                .collect(),
+            kind: (0..n).map(|i| kinds[i % 3]).collect(),
+            pos: (0..n)
+                .map(|i| DVec2::splat(0.5 + 1e-6 * i as f64))
+                .collect(),
+            vel: vec![DVec2::new(1.0, -1.0); n],
+            rho: vec![1000.0; n],
+            p: vec![10.0; n],
+            free_surface: (0..n).map(|i| i % 4 == 0).collect(),
+            ..SolverArrays::default()
+        };
+        if images {
+            a.entity[n - 1] = Entity::PLACEHOLDER;
+            a.image_slots = 1;
+        }
+        a
+    }
+
+    /// Ways to break one particle's state, each aimed at one of the checks (or at none).
+    fn breakages() -> Vec<Box<dyn Fn(&mut SolverArrays, usize)>> {
+        vec![
+            Box::new(|a, i| a.pos[i].x = f64::NAN),
+            Box::new(|a, i| a.vel[i].y = f64::INFINITY),
+            Box::new(|a, i| a.rho[i] = f64::NAN),
+            Box::new(|a, i| a.p[i] = f64::NEG_INFINITY),
+            Box::new(|a, i| a.rho[i] = 850.0),
+            Box::new(|a, i| a.rho[i] = 1100.5),
+            Box::new(|a, i| a.rho[i] = 1100.0),
+            Box::new(|a, i| a.rho[i] = 900.0),
+            Box::new(|a, i| a.rho[i] = 0.0),
+            Box::new(|a, i| a.pos[i].y = -1e-9),
+            Box::new(|a, i| a.pos[i].x = 1.0 + 1e-9),
+            Box::new(|a, i| a.pos[i] = DVec2::ONE),
+            Box::new(|a, i| a.vel[i] = DVec2::new(2.0, 0.0)),
+            Box::new(|a, i| a.vel[i] = DVec2::new(2.0, 1e-6)),
+        ]
+    }
+
+    #[test]
+    fn the_fast_verdict_is_the_per_particle_checks_verdict() {
+        let l = limits();
+        let mut failures = 0;
+        for (n, images) in [(12, false), (12, true), (PAR_MIN_LEN + 7, true)] {
+            assert!(all_pass(&passing(n, images), &l));
+            for i in [0, 1, 2, 4, 5, 8, n - 1] {
+                for (k, brk) in breakages().iter().enumerate() {
+                    let mut a = passing(n, images);
+                    brk(&mut a, i);
+                    let slow = (0..n).all(|j| particle_check(&a, &l, j).is_none());
+                    assert_eq!(all_pass(&a, &l), slow, "n {n}, slot {i}, breakage {k}");
+                    failures += usize::from(!slow);
+                }
+            }
+        }
+        // The breakages do reach the checks (each kind, image and free-surface case fails some).
+        assert!(failures > 60, "{failures}");
+    }
 }

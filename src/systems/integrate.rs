@@ -3,6 +3,7 @@
 //! with density terms where leapfrogging them does not.
 
 use bevy_ecs::prelude::*;
+use glam::DVec2;
 use rayon::prelude::*;
 
 use crate::ecs::components::Kind;
@@ -18,6 +19,14 @@ use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 /// Wall particles never pull fluid: their density is kept ≥ ρ0 (p ≥ 0), as DualSPHysics does for
 /// its boundary particles. The paper is silent; without it, fluid sticks to the walls it leaves.
 pub fn symplectic_stage(a: &mut SolverArrays, dt: f64, rho0: f64, stage: Stage) {
+    let n = a.pos.len();
+    if stage == Stage::Predictor {
+        // The start-of-step copies are taken in the same pass, not by a serial memcpy before it
+        // (it did not scale with threads).
+        a.pos0.resize(n, DVec2::ZERO);
+        a.vel0.resize(n, DVec2::ZERO);
+        a.rho0.resize(n, 0.0);
+    }
     let SolverArrays {
         kind,
         pos,
@@ -30,16 +39,21 @@ pub fn symplectic_stage(a: &mut SolverArrays, dt: f64, rho0: f64, stage: Stage) 
         rho0: rho_start,
         ..
     } = a;
-    let (kind, acc, drho) = (&kind[..], &acc[..], &drho[..]);
+    let (kind, acc, drho) = (&kind[..n], &acc[..n], &drho[..n]);
+    let (pos, vel, rho) = (&mut pos[..n], &mut vel[..n], &mut rho[..n]);
+    let (pos0, vel0, rho_start) = (&mut pos0[..n], &mut vel0[..n], &mut rho_start[..n]);
+    let h = 0.5 * dt;
     match stage {
+        Stage::Predictor if n < PAR_MIN_LEN => {
+            // A plain indexed loop on small runs: rayon's zipped producers cost as much as the
+            // update there (the paper's 1,545 particles).
+            for i in 0..n {
+                let state = (&mut pos[i], &mut vel[i], &mut rho[i]);
+                let start = (&mut pos0[i], &mut vel0[i], &mut rho_start[i]);
+                predict(kind[i], acc[i], drho[i], h, rho0, state, start);
+            }
+        }
         Stage::Predictor => {
-            // The start-of-step copies are taken in the same parallel pass, not by a serial
-            // memcpy before it (it did not scale with threads).
-            let n = pos.len();
-            pos0.resize(n, glam::DVec2::ZERO);
-            vel0.resize(n, glam::DVec2::ZERO);
-            rho_start.resize(n, 0.0);
-            let h = 0.5 * dt;
             let starts = pos0
                 .par_iter_mut()
                 .zip(vel0.par_iter_mut())
@@ -51,46 +65,86 @@ pub fn symplectic_stage(a: &mut SolverArrays, dt: f64, rho0: f64, stage: Stage) 
                 .enumerate()
                 .with_min_len(PAR_MIN_LEN)
                 .for_each(|(i, (((x, u), r), ((x0, u0), r0)))| {
-                    (*x0, *u0, *r0) = (*x, *u, *r);
-                    match kind[i] {
-                        Kind::Fluid => {
-                            *u = *u0 + acc[i] * h;
-                            *x = *x0 + *u0 * h;
-                            *r = *r0 + drho[i] * h;
-                        }
-                        Kind::Wall => *r = (*r0 + drho[i] * h).max(rho0),
-                        Kind::Ghost => {}
-                    }
+                    predict(kind[i], acc[i], drho[i], h, rho0, (x, u, r), (x0, u0, r0));
                 });
         }
         Stage::Corrector => {
             let (pos0, vel0, rho_start) = (&pos0[..], &vel0[..], &rho_start[..]);
-            for_each_state(pos, vel, rho, |i, x, u, r| match kind[i] {
-                Kind::Fluid => {
-                    let v = vel0[i] + acc[i] * dt;
-                    *x = pos0[i] + (vel0[i] + v) * (0.5 * dt);
-                    *u = v;
-                    let eps = -drho[i] / *r * dt;
-                    *r = rho_start[i] * (2.0 - eps) / (2.0 + eps);
-                }
-                Kind::Wall => {
-                    let eps = -drho[i] / *r * dt;
-                    *r = (rho_start[i] * (2.0 - eps) / (2.0 + eps)).max(rho0);
-                }
-                Kind::Ghost => {}
+            let start = |i: usize| (pos0[i], vel0[i], rho_start[i]);
+            for_each_state(pos, vel, rho, |i, x, u, r| {
+                correct(kind[i], acc[i], drho[i], dt, rho0, (x, u, r), start(i));
             });
         }
         Stage::Full => debug_assert!(false, "the symplectic scheme has no single-stage step"),
     }
 }
 
+/// The predictor's update of one slot, which first takes the slot's start-of-step copy.
+#[inline(always)]
+fn predict(
+    kind: Kind,
+    acc: DVec2,
+    drho: f64,
+    h: f64,
+    rho0: f64,
+    (x, u, r): (&mut DVec2, &mut DVec2, &mut f64),
+    (x0, u0, r0): (&mut DVec2, &mut DVec2, &mut f64),
+) {
+    (*x0, *u0, *r0) = (*x, *u, *r);
+    match kind {
+        Kind::Fluid => {
+            *u = *u0 + acc * h;
+            *x = *x0 + *u0 * h;
+            *r = *r0 + drho * h;
+        }
+        Kind::Wall => *r = (*r0 + drho * h).max(rho0),
+        Kind::Ghost => {}
+    }
+}
+
+/// The corrector's update of one slot from its start-of-step state `(x0, u0, ρ0)`.
+#[inline(always)]
+fn correct(
+    kind: Kind,
+    acc: DVec2,
+    drho: f64,
+    dt: f64,
+    rho0: f64,
+    (x, u, r): (&mut DVec2, &mut DVec2, &mut f64),
+    (x0, u0, r_start): (DVec2, DVec2, f64),
+) {
+    match kind {
+        Kind::Fluid => {
+            let v = u0 + acc * dt;
+            *x = x0 + (u0 + v) * (0.5 * dt);
+            *u = v;
+            let eps = -drho / *r * dt;
+            *r = r_start * (2.0 - eps) / (2.0 + eps);
+        }
+        Kind::Wall => {
+            let eps = -drho / *r * dt;
+            *r = (r_start * (2.0 - eps) / (2.0 + eps)).max(rho0);
+        }
+        Kind::Ghost => {}
+    }
+}
+
 /// Calls `f(i, x, u, ρ)` on every slot's position, velocity and density, in parallel.
 fn for_each_state(
-    pos: &mut [glam::DVec2],
-    vel: &mut [glam::DVec2],
+    pos: &mut [DVec2],
+    vel: &mut [DVec2],
     rho: &mut [f64],
-    f: impl Fn(usize, &mut glam::DVec2, &mut glam::DVec2, &mut f64) + Sync + Send,
+    f: impl Fn(usize, &mut DVec2, &mut DVec2, &mut f64) + Sync + Send,
 ) {
+    let n = pos.len();
+    if n < PAR_MIN_LEN {
+        // A plain indexed loop on small runs (see the predictor).
+        let (vel, rho) = (&mut vel[..n], &mut rho[..n]);
+        for i in 0..n {
+            f(i, &mut pos[i], &mut vel[i], &mut rho[i]);
+        }
+        return;
+    }
     pos.par_iter_mut()
         .zip(vel.par_iter_mut())
         .zip(rho.par_iter_mut())
@@ -134,7 +188,7 @@ fn advance_clock(clock: &mut SimClock, ts: &mut TimeStep, arrays: &SolverArrays)
 #[derive(Resource, Default, Debug)]
 pub struct VerletHistory {
     /// uⁿ⁻¹ by `Entity::index_u32()`.
-    pub vel: Vec<glam::DVec2>,
+    pub vel: Vec<DVec2>,
     /// ρⁿ⁻¹ by `Entity::index_u32()`.
     pub rho: Vec<f64>,
     /// Whether the entry holds a value (false until the particle's first step).
@@ -159,7 +213,7 @@ pub fn verlet_stage(
         .max()
         .unwrap_or(0);
     if hist.vel.len() < need {
-        hist.vel.resize(need, glam::DVec2::ZERO);
+        hist.vel.resize(need, DVec2::ZERO);
         hist.rho.resize(need, 0.0);
         hist.valid.resize(need, false);
     }
