@@ -508,3 +508,16 @@ impl SolverArrays {
 
 /// Below this many particles a loop runs on one thread: waking the pool costs more than it saves.
 pub const PAR_MIN_LEN: usize = 2048;
+
+/// Elements per rayon task in [`par_fill`]: 64 Ki values, large enough that tasks cost nothing.
+const FILL_CHUNK: usize = 1 << 16;
+
+/// Sets every element of `v` to `x`, on all threads for long slices: the per-evaluation zeroing
+/// of the rates at 1M particles is 24 MB, which one thread writes while the other waits.
+pub fn par_fill<T: Copy + Send + Sync>(v: &mut [T], x: T) {
+    if v.len() < 2 * FILL_CHUNK {
+        v.fill(x);
+    } else {
+        v.par_chunks_mut(FILL_CHUNK).for_each(|c| c.fill(x));
+    }
+}

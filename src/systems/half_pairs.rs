@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use crate::ecs::components::Kind;
 use crate::numerics::kernels::Kernel;
 use crate::numerics::pair_term::{Pair, PairTerm};
-use crate::numerics::solver_arrays::SolverArrays;
+use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays, par_fill};
 
 /// The smallest block, in slots, on large runs: smaller blocks would only add tasks.
 const MIN_BLOCK: usize = 1024;
@@ -71,8 +71,8 @@ pub(crate) fn half_rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
     acc: &mut [DVec2],
 ) {
     let n = a.len();
-    drho.fill(0.0);
-    acc.fill(DVec2::ZERO);
+    par_fill(drho, 0.0);
+    par_fill(acc, DVec2::ZERO);
     let block = half_block_len(n, span);
     for phase in 0..2 {
         let start = (phase * block).min(n);
@@ -91,10 +91,17 @@ pub(crate) fn half_rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
             chunks.enumerate().for_each(work);
         }
     }
-    for (u, k) in acc.iter_mut().zip(&a.kind) {
+    // Gravity last, after every pair (the row loop's order), on all threads for large runs.
+    let add_gravity = |(u, k): (&mut DVec2, &Kind)| {
         if *k == Kind::Fluid {
             *u += gravity;
         }
+    };
+    if n < PAR_MIN_LEN {
+        acc.iter_mut().zip(&a.kind).for_each(add_gravity);
+    } else {
+        let slots = acc.par_iter_mut().zip(&a.kind[..]);
+        slots.with_min_len(PAR_MIN_LEN).for_each(add_gravity);
     }
 }
 

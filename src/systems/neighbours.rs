@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::ecs::components::*;
 use crate::ecs::resources::{ComponentSync, SimParams};
-use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
+use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays, par_fill};
 use crate::systems::health::{Failure, Health};
 
 /// What the gather keeps between steps to avoid allocation and re-sorting.
@@ -127,10 +127,10 @@ pub fn rebuild_neighbours(
         gather_in_storage_order(a, scratch, &q);
     }
     let n = a.len();
-    a.drho.clear();
     a.drho.resize(n, 0.0);
-    a.acc.clear();
+    par_fill(&mut a.drho, 0.0);
     a.acc.resize(n, DVec2::ZERO);
+    par_fill(&mut a.acc, DVec2::ZERO);
     if defer {
         a.sort_pending = true;
         return;
