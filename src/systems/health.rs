@@ -399,25 +399,26 @@ mod tests {
         a
     }
 
-    /// Ways to break one particle's state, each aimed at one of the checks (or at none).
-    fn breakages() -> Vec<Box<dyn Fn(&mut SolverArrays, usize)>> {
-        vec![
-            Box::new(|a, i| a.pos[i].x = f64::NAN),
-            Box::new(|a, i| a.vel[i].y = f64::INFINITY),
-            Box::new(|a, i| a.rho[i] = f64::NAN),
-            Box::new(|a, i| a.p[i] = f64::NEG_INFINITY),
-            Box::new(|a, i| a.rho[i] = 850.0),
-            Box::new(|a, i| a.rho[i] = 1100.5),
-            Box::new(|a, i| a.rho[i] = 1100.0),
-            Box::new(|a, i| a.rho[i] = 900.0),
-            Box::new(|a, i| a.rho[i] = 0.0),
-            Box::new(|a, i| a.pos[i].y = -1e-9),
-            Box::new(|a, i| a.pos[i].x = 1.0 + 1e-9),
-            Box::new(|a, i| a.pos[i] = DVec2::ONE),
-            Box::new(|a, i| a.vel[i] = DVec2::new(2.0, 0.0)),
-            Box::new(|a, i| a.vel[i] = DVec2::new(2.0, 1e-6)),
-        ]
-    }
+    /// A way to break one particle's state, aimed at one of the checks (or at none).
+    type Breakage = fn(&mut SolverArrays, usize);
+
+    /// The breakages the test applies, one slot at a time.
+    const BREAKAGES: [Breakage; 14] = [
+        |a, i| a.pos[i].x = f64::NAN,
+        |a, i| a.vel[i].y = f64::INFINITY,
+        |a, i| a.rho[i] = f64::NAN,
+        |a, i| a.p[i] = f64::NEG_INFINITY,
+        |a, i| a.rho[i] = 850.0,
+        |a, i| a.rho[i] = 1100.5,
+        |a, i| a.rho[i] = 1100.0,
+        |a, i| a.rho[i] = 900.0,
+        |a, i| a.rho[i] = 0.0,
+        |a, i| a.pos[i].y = -1e-9,
+        |a, i| a.pos[i].x = 1.0 + 1e-9,
+        |a, i| a.pos[i] = DVec2::ONE,
+        |a, i| a.vel[i] = DVec2::new(2.0, 0.0),
+        |a, i| a.vel[i] = DVec2::new(2.0, 1e-6),
+    ];
 
     #[test]
     fn the_fast_verdict_is_the_per_particle_checks_verdict() {
@@ -426,7 +427,7 @@ mod tests {
         for (n, images) in [(12, false), (12, true), (PAR_MIN_LEN + 7, true)] {
             assert!(all_pass(&passing(n, images), &l));
             for i in [0, 1, 2, 4, 5, 8, n - 1] {
-                for (k, brk) in breakages().iter().enumerate() {
+                for (k, brk) in BREAKAGES.iter().enumerate() {
                     let mut a = passing(n, images);
                     brk(&mut a, i);
                     let slow = (0..n).all(|j| particle_check(&a, &l, j).is_none());
