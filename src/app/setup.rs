@@ -14,6 +14,7 @@ use crate::ecs::resources::{
 use crate::numerics::eos::Tait;
 use crate::numerics::kernels::{ActiveKernel, Kernel};
 use crate::numerics::solver_arrays::SolverArrays;
+use crate::scene::start::{Lattice, hexagonal_cells, hexagonal_position};
 use crate::scene::{
     Boundary, Diffusion, FreeSurfaceChoice, IntegratorChoice, KernelGradient, Scene, ViscousModel,
 };
@@ -157,6 +158,7 @@ pub fn scene_features(s: &Scene, has_ghosts: bool) -> Features {
         transport_velocity: matches!(s.shifting, crate::scene::Shifting::TransportVelocity(_)),
         summation: s.density_scheme == crate::scene::DensityScheme::Summation,
         surface_geometry: s.surface_detection != crate::scene::SurfaceDetection::Off,
+        settling: s.settling != crate::scene::start::Settling::Off,
     }
 }
 
@@ -205,6 +207,10 @@ pub fn insert_resources(
         IntegratorChoice::Verlet(n) => Integrator::Verlet { euler_every: n },
     };
     world.insert_resource(integrator);
+    if let crate::scene::start::Settling::Damped { rate, until } = s.settling {
+        let until = until.seconds(s.time_rate());
+        world.insert_resource(crate::systems::settling::SettlingDamping { rate, until });
+    }
     world.insert_resource(PhysicsChoice {
         diffusion: s.density_diffusion,
         viscous: s.viscous_model,
@@ -289,36 +295,58 @@ type StartState<'a> = dyn Fn(DVec2) -> (Density, Pressure) + 'a;
 /// Taylor–Green field; returns the count.
 fn spawn_fluid(world: &mut World, s: &Scene, eos: &Tait, mass: f64, state: &StartState) -> usize {
     let l0 = s.spacing;
-    let (nx, ny) = s.column_cells();
-    let mut fluid = Vec::with_capacity((nx * ny) as usize);
-    for j in 0..ny {
-        for i in 0..nx {
-            let x = DVec2::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0);
-            if s.obstacles.iter().any(|o| o.blocks(x, l0)) {
-                continue;
-            }
-            let (rho, p, u) = match s.initial_flow {
-                crate::scene::InitialFlow::Still => {
-                    let (rho, p) = state(x);
-                    (rho, p, DVec2::ZERO)
-                }
-                crate::scene::InitialFlow::TaylorGreen(u0) => {
-                    let k = 2.0 * std::f64::consts::PI / s.tank.length;
-                    let u = DVec2::new(
-                        u0 * (k * x.x).sin() * (k * x.y).cos(),
-                        -u0 * (k * x.x).cos() * (k * x.y).sin(),
-                    );
-                    let p =
-                        0.25 * s.rho0 * u0 * u0 * ((2.0 * k * x.x).cos() + (2.0 * k * x.y).cos());
-                    (Density(eos.density(p)), Pressure(p), u)
-                }
-            };
-            fluid.push((Kind::Fluid, Position(x), Velocity(u), rho, p, Mass(mass)));
+    let (sites, count, area) = fluid_sites(s);
+    // Eq. (17)'s mass belongs to the square lattice's particle of area l0²; another lattice's
+    // particle gets it scaled by its own area (the square lattice's left as it is, to the bit).
+    let mass = match s.lattice {
+        Lattice::Square => mass,
+        Lattice::Hexagonal => mass * area / (l0 * l0),
+    };
+    let mut fluid = Vec::with_capacity(count);
+    for x in sites {
+        if s.obstacles.iter().any(|o| o.blocks(x, l0)) {
+            continue;
         }
+        let (rho, p, u) = match s.initial_flow {
+            crate::scene::InitialFlow::Still => {
+                let (rho, p) = state(x);
+                (rho, p, DVec2::ZERO)
+            }
+            crate::scene::InitialFlow::TaylorGreen(u0) => {
+                let k = 2.0 * std::f64::consts::PI / s.tank.length;
+                let u = DVec2::new(
+                    u0 * (k * x.x).sin() * (k * x.y).cos(),
+                    -u0 * (k * x.x).cos() * (k * x.y).sin(),
+                );
+                let p = 0.25 * s.rho0 * u0 * u0 * ((2.0 * k * x.x).cos() + (2.0 * k * x.y).cos());
+                (Density(eos.density(p)), Pressure(p), u)
+            }
+        };
+        fluid.push((Kind::Fluid, Position(x), Velocity(u), rho, p, Mass(mass)));
     }
     let n = fluid.len();
     world.spawn_batch(fluid);
     n
+}
+
+/// The fluid's start positions on the scene's lattice (with their count), and the area each
+/// particle stands for, m².
+fn fluid_sites(s: &Scene) -> (impl Iterator<Item = DVec2>, usize, f64) {
+    let (l0, lattice) = (s.spacing, s.lattice);
+    let (nx, ny, ax, ay) = match lattice {
+        Lattice::Square => {
+            let (nx, ny) = s.column_cells();
+            (nx, ny, l0, l0)
+        }
+        Lattice::Hexagonal => hexagonal_cells(s.column.width, s.column.height, l0),
+    };
+    let sites = (0..ny).flat_map(move |j| {
+        (0..nx).map(move |i| match lattice {
+            Lattice::Square => DVec2::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0),
+            Lattice::Hexagonal => hexagonal_position(i, j, ax, ay).into(),
+        })
+    });
+    (sites, (nx * ny) as usize, ax * ay)
 }
 
 /// Summed density sees only masses: each particle (fluid, wall or ghost) gets its share of its

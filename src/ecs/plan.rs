@@ -40,6 +40,8 @@ pub enum RunWhen {
     Summation,
     /// The geometric free-surface detection is on.
     SurfaceGeometry,
+    /// The scene starts with a damped settling phase.
+    Settling,
     /// The scene names this optional feature in its `features` list.
     Feature(&'static str),
 }
@@ -62,6 +64,7 @@ impl RunWhen {
             RunWhen::TransportVelocity => f.transport_velocity,
             RunWhen::Summation => f.summation,
             RunWhen::SurfaceGeometry => f.surface_geometry,
+            RunWhen::Settling => f.settling,
             RunWhen::Feature(name) => named.has(name),
         }
     }
@@ -85,6 +88,7 @@ impl RunWhen {
             RunWhen::TransportVelocity => "shifting is not TransportVelocity",
             RunWhen::Summation => "density_scheme: Continuity",
             RunWhen::SurfaceGeometry => "surface_detection: Off",
+            RunWhen::Settling => "settling: Off",
             RunWhen::Feature(_) => "the feature is not in the scene's `features` list",
         }
     }

@@ -159,6 +159,8 @@ pub struct Features {
     pub summation: bool,
     /// The geometric free-surface detection is on.
     pub surface_geometry: bool,
+    /// The scene starts with a damped settling phase.
+    pub settling: bool,
 }
 
 /// The integrator stage being evaluated (a symplectic step evaluates forces twice).

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 pub mod health;
 pub mod reference;
 pub mod shapes;
+pub mod start;
 pub mod text;
 
 use crate::scene::text::{SetError, apply_set_edit, find_field, line_col};
@@ -399,6 +400,12 @@ pub struct Scene {
     /// The fluid's state at t = 0 \[Still\].
     #[serde(default)]
     pub initial_flow: InitialFlow,
+    /// The lattice the fluid starts on \[Square\].
+    #[serde(default)]
+    pub lattice: start::Lattice,
+    /// A damped settling phase at the start (still water only) \[Off\].
+    #[serde(default)]
+    pub settling: start::Settling,
     /// Geometric free-surface detection for the shifting \[Off\].
     #[serde(default)]
     pub surface_detection: SurfaceDetection,
@@ -740,6 +747,7 @@ fn check(s: &Scene) -> Check {
     check_fluid_and_spacing(s)?;
     check_tank_and_column(s)?;
     check_boundary(s)?;
+    start::check(s)?;
     check_diffusion_and_viscosity(s)?;
     check_stepping_and_integrator(s)?;
     check_free_surface(s)?;

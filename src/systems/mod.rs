@@ -14,6 +14,7 @@ pub mod neighbours;
 pub mod obstacles;
 pub mod pair_pass;
 pub mod periodic;
+pub mod settling;
 pub mod shifting;
 pub mod stages;
 pub mod summation;

@@ -398,7 +398,9 @@ fn still_tank_section(
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "\n## 3. Still tank\n\nWater H = 0.1 m deep filling a 0.1 m tank, started hydrostatic, gravity on from t = 0. p L2 error = √(Σ(p − ρ0g(H−y))²/Σ(ρ0g(H−y))²) over fluid particles with y < H − 2h; bottom p / ρ0gH is the mean of p / ρ0g(H − y) over the bottom row (1 is exact); the surface is the median over particle columns of the top particle's upper edge. Runs to 10 s: {}; the others stop at 2 s.\n",
+        "\n## 3. Still tank\n\nWater H = 0.1 m deep filling a 0.1 m tank, started hydrostatic, gravity on from t = 0, the fluid's velocities damped at {} /s until t = {} s (the settling phase: the hydrostatic start is not the discrete equilibrium, and the question is whether the settled tank stays at rest; the accurate preset starts on the hexagonal lattice). p L2 error = √(Σ(p − ρ0g(H−y))²/Σ(ρ0g(H−y))²) over fluid particles with y < H − 2h; bottom p / ρ0gH is the mean of p / ρ0g(H − y) over the bottom row (1 is exact); the surface is the median over particle columns of the top particle's upper edge. Runs to 10 s: {}; the others stop at 2 s.\n",
+        still_tank::SETTLING_RATE,
+        still_tank::SETTLING_END,
         plan.long_tanks.join(", ")
     );
     md += &tank_table(&tanks);

@@ -11,6 +11,11 @@ use crate::output::Snapshot;
 pub const DEPTH: f64 = 0.1;
 /// Tank length (the water fills it), m.
 pub const LENGTH: f64 = 0.1;
+/// The settling phase every preset's tank gets: velocities damped at this rate, 1/s, ...
+pub const SETTLING_RATE: f64 = 20.0;
+/// ... until this time, s. The hydrostatic start is not the discrete equilibrium; the question
+/// after it is whether the settled tank stays at rest.
+pub const SETTLING_END: f64 = 1.0;
 
 /// Errors of one snapshot against hydrostatics.
 #[derive(Clone, Copy, Debug, Default)]
@@ -77,10 +82,21 @@ pub struct TankResult {
 }
 
 /// Runs the still tank with `preset` at H / l0 = `cells`, measuring at `times` (s; the last ends
-/// the run).
+/// the run), with the case's settling phase.
 pub fn run(root: &Path, preset: &Preset, cells: u32, times: &[f64]) -> Result<TankResult, String> {
+    run_with(root, preset, cells, times, true)
+}
+
+/// [`run`], with the settling phase (`settle`) or without it (the start as it is).
+pub fn run_with(
+    root: &Path,
+    preset: &Preset,
+    cells: u32,
+    times: &[f64],
+    settle: bool,
+) -> Result<TankResult, String> {
     let end = times.iter().copied().fold(0.0, f64::max);
-    let sets = vec![
+    let mut sets = vec![
         format!("tank.length={LENGTH}"),
         "tank.height=0.15".to_string(),
         // The water fills the tank: no dam, nothing to break.
@@ -89,6 +105,11 @@ pub fn run(root: &Path, preset: &Preset, cells: u32, times: &[f64]) -> Result<Ta
         format!("end=Seconds({end:e})"),
         "snapshots=[]".to_string(),
     ];
+    if settle {
+        sets.push(format!(
+            "settling=Damped(rate:{SETTLING_RATE:?},until:Seconds({SETTLING_END:?}))"
+        ));
+    }
     let scene = scene_at(root, preset, &sets, Some(DEPTH / cells as f64))?;
     let label = format!("{} still tank H/l0={cells}", preset.name);
     let record = run_scene(&scene, &label, 0.01, times);

@@ -23,6 +23,7 @@ mod scene_errors;
 mod scene_rules;
 mod schedule;
 mod shifting;
+mod start;
 mod still_tank_walls;
 mod stress;
 mod systems;

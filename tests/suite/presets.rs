@@ -29,7 +29,8 @@ fn slot(arrays: &SolverArrays, e: Entity) -> usize {
 fn bottom_pressure_ratio(preset: &Preset, boundary: &str) -> f64 {
     let v = preset.variant(preset.name.as_str(), &[&format!("boundary={boundary}")]);
     let times: Vec<f64> = (1..=20).map(|i| i as f64 * 0.025).collect();
-    let r = still_tank::run(&root(), &v, 10, &times).unwrap();
+    // Without the settling phase: the start itself must be near hydrostatic.
+    let r = still_tank::run_with(&root(), &v, 10, &times, false).unwrap();
     assert!(
         r.record.failure.is_none(),
         "{boundary}: {:?}",
@@ -296,7 +297,8 @@ fn variants() -> Vec<Preset> {
 #[test]
 fn still_tank_stays_still_for_each_preset_and_integrator() {
     for p in variants() {
-        let r = still_tank::run(&root(), &p, 10, &[0.5]).unwrap();
+        // Undamped (the case's settling phase would hide a start that flows).
+        let r = still_tank::run_with(&root(), &p, 10, &[0.5], false).unwrap();
         assert!(
             r.record.failure.is_none(),
             "{}: {:?}",

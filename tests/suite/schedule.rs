@@ -109,6 +109,7 @@ fn plan_says_why_systems_are_skipped() {
             transport_velocity: false,
             summation: false,
             surface_geometry: false,
+            settling: false,
         }
     );
     let text = dry.into_simulation().plan();
