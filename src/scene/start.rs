@@ -12,15 +12,15 @@ pub enum Lattice {
     #[default]
     Square,
     /// Rows offset by half a spacing (a near-hexagonal lattice), each particle's area within a
-    /// few per cent of l0² (whole rows must fit the column), its mass scaled to match. At h < 2 l0 a square lattice under pressure is unstable and rearranges
-    /// after about a second (docs/VALIDATION.md); this one is close to the arrangement it
-    /// rearranges to.
+    /// few per cent of l0² (whole rows must fit the column), its mass scaled to match. At
+    /// h < 2 l0 a square lattice under pressure is unstable and rearranges after about a second
+    /// (docs/VALIDATION.md); this one is close to the arrangement it rearranges to.
     Hexagonal,
 }
 
 /// The near-hexagonal lattice of a `width` × `height` column at spacing `l0`: columns and rows,
-/// and their spacings (ax, ay), chosen so that whole rows fit and ax·ay ≈ l0² (each row has
-/// `columns` particles; odd rows are shifted by ax/2).
+/// and their spacings (ax, ay), chosen so that whole rows fit and ax·ay ≈ l0² (every row has
+/// the same count; odd rows are shifted by ax/2).
 pub fn hexagonal_cells(width: f64, height: f64, l0: f64) -> (u64, u64, f64, f64) {
     // The regular lattice of area l0² per particle has spacing l0·sqrt(2/√3) along its rows.
     let ideal = l0 * (2.0 / 3f64.sqrt()).sqrt();
