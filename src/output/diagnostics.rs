@@ -9,6 +9,7 @@ use crate::ecs::resources::SimParams;
 use crate::numerics::cell_grid::CellGrid;
 use crate::numerics::eos::Tait;
 use crate::output::Snapshot;
+use crate::scene::start::StartCell;
 
 /// One row of the time series.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -18,10 +19,12 @@ pub struct Sample {
     /// Dimensionless time t·sqrt(g/H).
     pub tn: f64,
     /// Surge front: the right edge of the rightmost fluid particle with a fluid neighbour within
-    /// 2 l0 (so lone spray does not count), m from the back wall.
+    /// 2 l0 (so lone spray does not count), m from the back wall; the edge is the start
+    /// lattice's gap from the column's side to its outermost particles, so that a column reads
+    /// its width at t = 0 on any lattice.
     pub front: f64,
-    /// Residual column height at the back wall: the top edge of the highest connected fluid
-    /// particle within 2 l0 of the wall, m.
+    /// Residual column height at the back wall: the top edge (as for `front`) of the highest
+    /// connected fluid particle within 2 l0 of the wall, m.
     pub column_height: f64,
     /// Kinetic energy of the fluid, J per metre of depth.
     pub e_kin: f64,
@@ -38,8 +41,10 @@ pub struct Sample {
     pub rho_max: f64,
 }
 
-/// Measures a snapshot with its particles' masses; `l0` is the spacing, `g` gravity (m/s²).
-pub fn sample(snap: &Snapshot, l0: f64, g: f64) -> Sample {
+/// Measures a snapshot with its particles' masses; `l0` is the spacing, `cell` the lattice the
+/// fluid started on (its edge gaps), `g` gravity (m/s²).
+pub fn sample(snap: &Snapshot, l0: f64, cell: StartCell, g: f64) -> Sample {
+    let (gap_x, gap_y) = cell.edge_gaps();
     let fluid = || (0..snap.len()).filter(|&i| snap.kind[i] == Kind::Fluid);
     let connected = connected_mask(&fluid_positions(snap, fluid()), 2.0 * l0);
     let mut s = Sample {
@@ -63,9 +68,9 @@ pub fn sample(snap: &Snapshot, l0: f64, g: f64) -> Sample {
         s.rho_min = s.rho_min.min(rho);
         s.rho_max = s.rho_max.max(rho);
         if connected[k] {
-            s.front = s.front.max(x.x + 0.5 * l0);
+            s.front = s.front.max(x.x + gap_x);
             if x.x < 2.0 * l0 {
-                s.column_height = s.column_height.max(x.y + 0.5 * l0);
+                s.column_height = s.column_height.max(x.y + gap_y);
             }
         }
     }
@@ -146,6 +151,7 @@ mod tests {
         let s = sample(
             &snap(&[(0.005, 0.005), (0.015, 0.005), (0.025, 0.005), (0.3, 0.005)]),
             l0,
+            StartCell::square(l0),
             9.81,
         );
         assert!((s.front - 0.03).abs() < 1e-12, "front {}", s.front);
@@ -158,7 +164,7 @@ mod tests {
     fn energies_weigh_each_particle_by_its_own_mass() {
         let mut s = snap(&[(0.005, 0.01), (0.015, 0.02)]);
         s.mass = vec![0.1, 0.3];
-        let m = sample(&s, 0.01, 10.0);
+        let m = sample(&s, 0.01, StartCell::square(0.01), 10.0);
         assert!((m.e_kin - 0.5 * (0.1 + 0.3)).abs() < 1e-12, "{}", m.e_kin);
         assert!(
             (m.e_pot - 10.0 * (0.1 * 0.01 + 0.3 * 0.02)).abs() < 1e-12,
@@ -181,9 +187,12 @@ mod tests {
         let mut ordered = snap(&[pts[0], pts[1], pts[2], pts[3], (0.31, 0.005), (0.0, -0.01)]);
         ordered.kind[4] = Kind::Wall;
         ordered.kind[5] = Kind::Ghost;
-        let (a, b) = (sample(&fluid_first, l0, 9.81), sample(&mixed, l0, 9.81));
+        let (a, b) = (
+            sample(&fluid_first, l0, StartCell::square(l0), 9.81),
+            sample(&mixed, l0, StartCell::square(l0), 9.81),
+        );
         assert_eq!(a, b);
-        assert_eq!(a, sample(&ordered, l0, 9.81));
+        assert_eq!(a, sample(&ordered, l0, StartCell::square(l0), 9.81));
         assert!((a.front - 0.02).abs() < 1e-12, "front {}", a.front);
         assert!(
             (a.column_height - 0.02).abs() < 1e-12,
@@ -196,7 +205,7 @@ mod tests {
     fn a_snapshot_without_fluid_has_no_front_and_zero_density_bounds() {
         let mut s = snap(&[(0.005, 0.005), (0.015, 0.005)]);
         s.kind = vec![Kind::Wall, Kind::Ghost];
-        let m = sample(&s, 0.01, 9.81);
+        let m = sample(&s, 0.01, StartCell::square(0.01), 9.81);
         assert_eq!((m.front, m.column_height, m.e_kin), (0.0, 0.0, 0.0));
         assert_eq!((m.rho_min, m.rho_max), (0.0, 0.0));
     }

@@ -37,6 +37,54 @@ pub fn hexagonal_position(i: u64, j: u64, ax: f64, ay: f64) -> (f64, f64) {
     ((i as f64 + offset) * ax, (j as f64 + 0.5) * ay)
 }
 
+/// The start lattice's cell: spacings along and across rows, and the shift of odd rows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StartCell {
+    /// Spacing along a row, m.
+    pub ax: f64,
+    /// Spacing between rows, m.
+    pub ay: f64,
+    /// Shift of odd rows against even rows, as a fraction of `ax` (0 square, ½ hexagonal).
+    pub row_shift: f64,
+}
+
+impl StartCell {
+    /// The square lattice of spacing `l0`.
+    pub fn square(l0: f64) -> Self {
+        StartCell {
+            ax: l0,
+            ay: l0,
+            row_shift: 0.0,
+        }
+    }
+
+    /// Gaps between a column's right and top edges and the centres of its outermost particles
+    /// (x, y), m: ½ l0 on the square lattice; on the hexagonal one the odd rows end ax/4 from the
+    /// edge. Adding them to a particle's centre makes a column's front and height read exactly
+    /// its size at t = 0 on either lattice.
+    pub fn edge_gaps(&self) -> (f64, f64) {
+        ((0.5 - 0.5 * self.row_shift) * self.ax, 0.5 * self.ay)
+    }
+}
+
+impl super::Scene {
+    /// The cell of the lattice this scene's fluid column starts on.
+    pub fn start_cell(&self) -> StartCell {
+        match self.lattice {
+            Lattice::Square => StartCell::square(self.spacing),
+            Lattice::Hexagonal => {
+                let (_, _, ax, ay) =
+                    hexagonal_cells(self.column.width, self.column.height, self.spacing);
+                StartCell {
+                    ax,
+                    ay,
+                    row_shift: 0.5,
+                }
+            }
+        }
+    }
+}
+
 /// A phase at the start in which the fluid's velocities are damped.
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq, Default)]
 pub enum Settling {

@@ -162,7 +162,7 @@ pub fn run_scene(scene: &Scene, label: &str, sample_every: f64, snap_times: &[f6
         let want_snap = snap_steps.contains(&k);
         if k % every == 0 || k == steps || want_snap {
             let snap = sim.snapshot();
-            let mut row = sample(&snap, scene.spacing, scene.gravity);
+            let mut row = sample(&snap, scene.spacing, scene.start_cell(), scene.gravity);
             row.e_elastic = elastic_energy(&snap, sim.params());
             rec.samples.push(row);
             if want_snap {

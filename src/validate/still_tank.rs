@@ -6,6 +6,7 @@ use std::path::Path;
 use super::{Preset, RunRecord, run_scene, scene_at};
 use crate::ecs::components::Kind;
 use crate::output::Snapshot;
+use crate::scene::start::StartCell;
 
 /// Water depth H, m.
 pub const DEPTH: f64 = 0.1;
@@ -32,8 +33,16 @@ pub struct TankErrors {
     pub surface_drift: f64,
 }
 
-/// Compares a snapshot with hydrostatics.
-pub fn errors(snap: &Snapshot, rho0: f64, g: f64, l0: f64, h: f64) -> TankErrors {
+/// Compares a snapshot with hydrostatics; `cell` is the start lattice (the top edge of a
+/// particle is its centre plus the lattice's gap below the column's top).
+pub fn errors(
+    snap: &Snapshot,
+    rho0: f64,
+    g: f64,
+    (l0, h): (f64, f64),
+    cell: StartCell,
+) -> TankErrors {
+    let gap_y = cell.edge_gaps().1;
     let (mut num, mut den, mut umax) = (0.0f64, 0.0f64, 0.0f64);
     let (mut bottom, mut nb) = (0.0, 0);
     let ncol = (LENGTH / l0).round() as usize;
@@ -45,7 +54,7 @@ pub fn errors(snap: &Snapshot, rho0: f64, g: f64, l0: f64, h: f64) -> TankErrors
         let (x, u, p) = (snap.position[i], snap.velocity[i], snap.pressure[i]);
         umax = umax.max(u.length());
         let col = ((x.x / l0).floor().max(0.0) as usize).min(top.len() - 1);
-        top[col] = top[col].max(x.y + 0.5 * l0);
+        top[col] = top[col].max(x.y + gap_y);
         let exact = rho0 * g * (DEPTH - x.y);
         if x.y < DEPTH - 2.0 * h {
             num += (p - exact).powi(2);
@@ -116,7 +125,15 @@ pub fn run_with(
     let at = record
         .snapshots
         .iter()
-        .map(|s| errors(s, scene.rho0, scene.gravity, scene.spacing, scene.h()))
+        .map(|s| {
+            errors(
+                s,
+                scene.rho0,
+                scene.gravity,
+                (scene.spacing, scene.h()),
+                scene.start_cell(),
+            )
+        })
         .collect();
     Ok(TankResult {
         preset: preset.name.clone(),

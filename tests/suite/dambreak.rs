@@ -21,7 +21,12 @@ fn short_paper_dam_break_stays_finite_and_the_front_advances() {
             .sum()
     };
     let m0 = mass_of(&mut sim);
-    let s0 = sample(&sim.snapshot(), scene.spacing, scene.gravity);
+    let s0 = sample(
+        &sim.snapshot(),
+        scene.spacing,
+        scene.start_cell(),
+        scene.gravity,
+    );
     assert!((s0.front - 0.1).abs() < 1e-12, "initial front {}", s0.front);
     let steps = scene.step_count();
     assert!(steps >= 1000, "{steps}");
@@ -44,7 +49,7 @@ fn short_paper_dam_break_stays_finite_and_the_front_advances() {
         }
     }
     assert_eq!(mass_of(&mut sim), m0, "mass is exact");
-    let s1 = sample(&snap, scene.spacing, scene.gravity);
+    let s1 = sample(&snap, scene.spacing, scene.start_cell(), scene.gravity);
     assert!(
         s1.front > 1.1 * s0.front,
         "by tn = 0.5 the front passes Z = 1.1: moved from {} to {}",

@@ -199,3 +199,92 @@ fn a_scene_without_settling_skips_the_damping_and_bad_starts_are_refused() {
     let e = sph_ecs::scene::parse(text, path, &periodic).expect_err("periodic hexagonal");
     assert!(e.to_string().contains("lattice"), "{e}");
 }
+
+#[test]
+fn a_column_reads_its_own_width_and_height_at_the_start_on_either_lattice() {
+    use sph_ecs::app::simulation::Simulation;
+    use sph_ecs::output::diagnostics::sample;
+    for lattice in ["Square", "Hexagonal"] {
+        for l0 in ["0.005", "0.0025"] {
+            let lat = format!("lattice={lattice}");
+            let sp = format!("spacing={l0}");
+            let scene = TinyWorld::scene(&[
+                &sp,
+                "column.width=0.1",
+                "column.height=0.1",
+                "time_step=1e-5",
+                &lat,
+            ]);
+            let mut sim = Simulation::new(&scene);
+            let s = sample(
+                &sim.snapshot(),
+                scene.spacing,
+                scene.start_cell(),
+                scene.gravity,
+            );
+            // The hexagonal column's odd rows end ax/4 from its side: with a half-spacing edge
+            // the front would read 0.1 + ax/4.
+            assert!((s.front - 0.1).abs() < 1e-12, "{lattice} {l0}: {}", s.front);
+            assert!(
+                (s.column_height - 0.1).abs() < 1e-12,
+                "{lattice} {l0}: {}",
+                s.column_height
+            );
+        }
+    }
+}
+
+#[test]
+fn the_start_lattices_moment_is_the_sum_over_the_particles_as_they_are_placed() {
+    use sph_ecs::numerics::kernels::{Kernel, WendlandC2};
+    use sph_ecs::numerics::moments::{
+        lattice_first_moment, moment_term, start_first_moment, start_moment_scalar,
+    };
+    use sph_ecs::scene::start::StartCell;
+    let (l0, h) = (0.005, 0.0065);
+    let square = start_first_moment::<WendlandC2>(l0, h, StartCell::square(l0));
+    assert_eq!(square, lattice_first_moment::<WendlandC2>(l0, h));
+    // A column large enough that one particle in its middle sees a full support.
+    // The masses are eq. (17)'s for the scene's kernel: the one the moments are taken with.
+    let sets = [
+        "spacing=0.005",
+        "kernel=WendlandC2",
+        "h_ratio=1.3",
+        "column.width=0.1",
+        "column.height=0.1",
+        "time_step=1e-5",
+        "lattice=Hexagonal",
+    ];
+    let scene = TinyWorld::scene(&sets);
+    let cell = scene.start_cell();
+    let mut w = TinyWorld::from_scene(&scene);
+    let sites = fluid(&mut w);
+    let middle = DVec2::new(0.05, 0.05);
+    let a = sites
+        .iter()
+        .min_by(|p, q| (p.0 - middle).length().total_cmp(&(q.0 - middle).length()))
+        .unwrap()
+        .0;
+    let k = WendlandC2::new(h);
+    let mut direct = glam::DMat2::ZERO;
+    for &(b, m) in &sites {
+        let rab = a - b;
+        let r = rab.length();
+        if r > 0.0 && r < k.support() {
+            direct += moment_term(m / scene.rho0, k.grad(rab, r), rab);
+        }
+    }
+    let hex = start_first_moment::<WendlandC2>(l0, h, cell);
+    assert!(
+        direct.abs_diff_eq(hex, 1e-9),
+        "direct {direct:?} vs start lattice {hex:?}"
+    );
+    // Not the square lattice's: a correction taken there is ~1 % off on this lattice.
+    let scalar = start_moment_scalar::<WendlandC2>(l0, h, cell);
+    assert!(
+        scalar / square.y_axis.y - 1.0 > 5e-3,
+        "{scalar} vs {}",
+        square.y_axis.y
+    );
+    assert!((scalar - 0.5 * (hex.x_axis.x + hex.y_axis.y)).abs() < 1e-15);
+}

@@ -167,7 +167,7 @@ fn dam_break(preset: &[&str], tn: f64) -> Vec<(f64, f64)> {
     for k in 0..=steps {
         if k % 20 == 0 || k == steps {
             let snap = sim.snapshot();
-            let smp = sample(&snap, s.spacing, s.gravity);
+            let smp = sample(&snap, s.spacing, s.start_cell(), s.gravity);
             energy.push((smp.tn, smp.e_kin + smp.e_pot));
             let mut mass = 0.0;
             for i in 0..snap.len() {

@@ -292,7 +292,7 @@ impl<'a> Stepper<'a> {
         if want_sample || want_snap {
             let snap = self.sim.snapshot();
             let s = self.scene;
-            let mut row = sample(&snap, s.spacing, s.gravity);
+            let mut row = sample(&snap, s.spacing, s.start_cell(), s.gravity);
             row.e_elastic = elastic_energy(&snap, self.sim.params());
             out.samples.push(row);
             if want_snap {
