@@ -37,7 +37,7 @@ const BASE: &str = r#"Scene(
 )"#;
 
 /// The settings of [`TinyWorld::periodic_box_scene`] on top of the tiny scene.
-const PERIODIC_BOX: [&str; 11] = [
+pub const PERIODIC_BOX: [&str; 11] = [
     "gravity=0.0",
     "sound_speed=Fixed(10.0)",
     "boundary=NoWalls",

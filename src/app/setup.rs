@@ -84,7 +84,6 @@ pub fn params_from_scene<K: Kernel>(s: &Scene) -> SimParams {
                 (s.periodic.x, s.periodic.y),
             ),
         },
-        start_cell: s.start_cell(),
     }
 }
 

@@ -4,7 +4,6 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use std::collections::BTreeSet;
 
-use crate::scene::start::StartCell;
 use crate::scene::{
     Diffusion, KernelGradient, PressureTerm, Shifting, SurfaceDetection, ViscousModel,
 };
@@ -48,8 +47,6 @@ pub struct SimParams {
     pub kernel_support: f64,
     /// The tank's planar walls that have wall particles behind them.
     pub walls: WallPlanes,
-    /// The cell of the lattice the fluid starts on (kernel moments are taken on it).
-    pub start_cell: StartCell,
 }
 
 /// The tank's planar walls (floor y = 0, ceiling y = height, sides x = 0 and x = length), each

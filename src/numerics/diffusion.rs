@@ -209,7 +209,6 @@ mod tests {
             background_pressure: 0.0,
             kernel_support: 0.013,
             walls: Default::default(),
-            start_cell: crate::scene::start::StartCell::square(0.005),
         };
         let eos = Tait {
             rho0: p.rho0,

@@ -7,8 +7,8 @@ use glam::{DMat2, DVec2};
 
 use crate::ecs::resources::SimParams;
 use crate::numerics::kernels::Kernel;
+use crate::numerics::moments::lattice_first_moment;
 pub use crate::numerics::moments::moment_term;
-use crate::numerics::moments::start_moment_scalar;
 use crate::numerics::pair_term::Pair;
 
 /// Below this fraction of the full lattice's det M the support is too truncated (a free surface
@@ -19,7 +19,7 @@ pub const DET_DROPPED: f64 = 0.25;
 
 /// L = M⁻¹ where M is well conditioned, blending smoothly to the identity as det M falls from
 /// [`DET_TRUSTED`] to [`DET_DROPPED`] of the full lattice's `det_full` (see
-/// [`crate::numerics::moments::start_first_moment`]), so a particle reaching the free surface
+/// [`crate::numerics::moments::lattice_first_moment`]), so a particle reaching the free surface
 /// is not kicked.
 pub fn correction_from_moment(m: DMat2, det_full: f64) -> DMat2 {
     let det = m.determinant() / det_full;
@@ -82,7 +82,7 @@ impl GradientCorrection for Lattice {
     const NAME: &'static str = " (lattice-normalised ∇W)";
     fn new<K: Kernel>(params: &SimParams) -> Self {
         Lattice {
-            inv_m: 1.0 / start_moment_scalar::<K>(params.spacing, params.h, params.start_cell),
+            inv_m: 1.0 / lattice_first_moment::<K>(params.spacing, params.h).y_axis.y,
         }
     }
     #[inline(always)]

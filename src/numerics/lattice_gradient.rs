@@ -8,13 +8,12 @@ use glam::DVec2;
 
 use crate::ecs::resources::SimParams;
 use crate::numerics::kernels::Kernel;
-use crate::numerics::moments::start_moment_scalar;
+use crate::numerics::moments::lattice_first_moment;
 use crate::numerics::pair_term::{Pair, PairTerm, base_pair_with};
 
 /// Adds (1/M − 1) times the loop's continuity and pressure terms, so the pass sums them with
-/// ∇W / M, M the start lattice's moment (isotropic on the square lattice, within a few parts in
-/// a thousand on the hexagonal one: its diagonal's mean): one constant for all pairs, so
-/// momentum stays exactly conserved and the two terms stay adjoint.
+/// ∇W / M. M is isotropic on the square lattice (M_xx = M_yy, no off-diagonal): one constant
+/// for all pairs, so momentum stays exactly conserved and the two terms stay adjoint.
 #[derive(Clone, Copy, Debug)]
 pub struct LatticeGradient {
     /// 1/M − 1.
@@ -22,11 +21,14 @@ pub struct LatticeGradient {
 }
 
 impl LatticeGradient {
-    /// The correction for kernel `K` at the run's spacing and smoothing length.
+    /// The correction for kernel `K` at the run's spacing and smoothing length. The square
+    /// lattice's M on any start lattice: the hexagonal start's own (0.974 against 0.964 for
+    /// Wendland C2 at h = 1.3 l0) was measured to leave the still tank's pressure 1.2 % off at
+    /// every resolution (docs/VALIDATION.md, 2026-12-21, evening).
     pub fn new<K: Kernel>(params: &SimParams) -> Self {
-        let m = start_moment_scalar::<K>(params.spacing, params.h, params.start_cell);
+        let m = lattice_first_moment::<K>(params.spacing, params.h);
         LatticeGradient {
-            excess: 1.0 / m - 1.0,
+            excess: 1.0 / m.y_axis.y - 1.0,
         }
     }
 

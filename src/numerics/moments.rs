@@ -5,7 +5,6 @@
 use glam::{DMat2, DVec2};
 
 use crate::numerics::kernels::Kernel;
-use crate::scene::start::StartCell;
 
 /// The lattice offsets (i, j)·l0 that can lie within `support` of the origin, origin included.
 fn lattice_offsets(l0: f64, support: f64) -> impl Iterator<Item = DVec2> {
@@ -36,44 +35,6 @@ pub fn lattice_first_moment<K: Kernel>(l0: f64, h: f64) -> DMat2 {
         }
     }
     m
-}
-
-/// The first moment M of [`lattice_first_moment`] on the lattice the fluid starts on (`cell`):
-/// the square lattice's as it is; another lattice's with the particle volume scaled by its cell
-/// area, as the masses are (app/setup.rs).
-pub fn start_first_moment<K: Kernel>(l0: f64, h: f64, cell: StartCell) -> DMat2 {
-    if cell == StartCell::square(l0) {
-        return lattice_first_moment::<K>(l0, h);
-    }
-    let k = K::new(h);
-    let v = lattice_volume::<K>(l0, h) * cell.ax * cell.ay / (l0 * l0);
-    // One more column each way: odd rows are shifted by up to ax/2.
-    let nx = (k.support() / cell.ax).ceil() as i32 + 2;
-    let ny = (k.support() / cell.ay).ceil() as i32 + 1;
-    let mut m = DMat2::ZERO;
-    for j in -ny..=ny {
-        let shift = if j % 2 == 0 { 0.0 } else { cell.row_shift };
-        for i in -nx..=nx {
-            let rb = DVec2::new((i as f64 + shift) * cell.ax, j as f64 * cell.ay);
-            let r = rb.length();
-            if r > 0.0 && r < k.support() {
-                m += moment_term(v, k.grad(-rb, r), -rb);
-            }
-        }
-    }
-    m
-}
-
-/// The one number an isotropic correction divides ∇W by: M_yy on the square lattice (where
-/// M = M_yy I), the mean of M's diagonal on another start lattice (whose rows need not be
-/// exactly regular, so M_xx and M_yy differ by a few parts in a thousand).
-pub fn start_moment_scalar<K: Kernel>(l0: f64, h: f64, cell: StartCell) -> f64 {
-    let m = start_first_moment::<K>(l0, h, cell);
-    if cell == StartCell::square(l0) {
-        m.y_axis.y
-    } else {
-        0.5 * (m.x_axis.x + m.y_axis.y)
-    }
 }
 
 /// One neighbour's term V_b ∇_a W_ab ⊗ (r_b − r_a) of the first moment (`rab` = r_a − r_b);

@@ -8,7 +8,8 @@ use crate::plugins::{
     ghosts::GhostsPlugin, health::HealthPlugin, integrator::IntegratorPlugin,
     kernel_correction::KernelCorrectionPlugin, momentum::MomentumPlugin,
     neighbours::NeighboursPlugin, obstacles::ObstaclesPlugin, periodic::PeriodicPlugin,
-    shifting::ShiftingPlugin, summation::SummationPlugin, writeback::WritebackPlugin,
+    settling::SettlingPlugin, shifting::ShiftingPlugin, summation::SummationPlugin,
+    writeback::WritebackPlugin,
 };
 
 /// An ordered list of plugins; systems of one set run in the order their plugins add them.
@@ -55,7 +56,8 @@ impl PluginGroup {
 
 /// The built-in physics for kernel `K`, with `extra` pair terms in the interaction loop:
 /// neighbours, density, summation (skipped unless the scene sums density), ghosts, free
-/// surface, momentum, kernel correction, integrator, health,
+/// surface, momentum, kernel correction, integrator, settling (skipped unless the scene settles),
+/// health,
 /// writeback, periodic, obstacles, gauges (these three build nothing for a scene without them),
 /// shifting and the transport velocity (registered always, skipped unless the scene asks).
 pub fn builtin_plugins<K: Kernel, X: PairTerm>(extra: X) -> PluginGroup {
@@ -68,6 +70,7 @@ pub fn builtin_plugins<K: Kernel, X: PairTerm>(extra: X) -> PluginGroup {
         .with(MomentumPlugin::<K, X>::new(extra))
         .with(KernelCorrectionPlugin::<K>::default())
         .with(IntegratorPlugin)
+        .with(SettlingPlugin)
         .with(HealthPlugin)
         .with(WritebackPlugin)
         .with(PeriodicPlugin)

@@ -6,7 +6,7 @@ use crate::ecs::plan::RunWhen;
 use crate::ecs::resources::Integrator;
 use crate::ecs::sets::StageSystems;
 use crate::plugins::api::{SphPlugin, add_system};
-use crate::systems::{integrate, settling};
+use crate::systems::integrate;
 
 /// Symplectic predictor-corrector or Verlet, as the [`Integrator`] resource says.
 pub struct IntegratorPlugin;
@@ -31,8 +31,5 @@ impl SphPlugin for IntegratorPlugin {
                 world.insert_resource(integrate::VerletHistory::default());
             }
         }
-        // After the integrator, so it damps the step's end state.
-        let note = "damps the fluid's velocities during the settling phase";
-        add_system(world, set, settling::damp_settling, RunWhen::Settling, note);
     }
 }

@@ -13,6 +13,7 @@ pub mod momentum;
 pub mod neighbours;
 pub mod obstacles;
 pub mod periodic;
+pub mod settling;
 pub mod shifting;
 pub mod summation;
 pub mod writeback;

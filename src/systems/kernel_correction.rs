@@ -10,7 +10,7 @@ use crate::ecs::components::Kind;
 use crate::ecs::resources::SimParams;
 use crate::numerics::kernel_correction::{correction_from_moment, moment_term};
 use crate::numerics::kernels::Kernel;
-use crate::numerics::moments::start_first_moment;
+use crate::numerics::moments::lattice_first_moment;
 use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 use crate::systems::periodic::PeriodicBox;
 
@@ -32,8 +32,7 @@ pub fn kernel_correction_stage<K: Kernel>(
     periodic: Option<&PeriodicBox>,
 ) {
     let kernel = K::new(params.h);
-    let det_full =
-        start_first_moment::<K>(params.spacing, params.h, params.start_cell).determinant();
+    let det_full = lattice_first_moment::<K>(params.spacing, params.h).determinant();
     let mut kgc = std::mem::take(&mut arrays.kgc);
     kgc.resize(arrays.len(), DMat2::IDENTITY);
     let a = &*arrays;

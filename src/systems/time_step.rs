@@ -59,7 +59,6 @@ mod tests {
             background_pressure: 0.0,
             kernel_support: 0.013,
             walls: Default::default(),
-            start_cell: crate::scene::start::StartCell::square(0.01),
         };
         assert!((adaptive_dt(&p, 0.2, 0.0, 0.0) - 0.2 * 0.013 / 10.0).abs() < 1e-15);
         assert!((adaptive_dt(&p, 0.2, 10.0, 0.0) - 0.2 * 0.013 / 20.0).abs() < 1e-15);

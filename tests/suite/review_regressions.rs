@@ -217,6 +217,7 @@ fn disabling_any_builtin_plugin_does_not_panic() {
         "free surface",
         "momentum",
         "integrator",
+        "settling",
         "health",
         "writeback",
         "periodic",

@@ -181,21 +181,11 @@ fn a_scene_without_settling_skips_the_damping_and_bad_starts_are_refused() {
         let ok = sph_ecs::scene::parse(text, path, &sets);
         assert!(ok.is_ok(), "{sets:?}: {:?}", ok.err());
     }
-    let periodic: Vec<String> = [
-        "gravity=0.0",
-        "sound_speed=Fixed(10.0)",
-        "boundary=NoWalls",
-        "free_surface=Off",
-        "periodic=(x: true, y: true)",
-        "tank=(length: 0.2, height: 0.2)",
-        "column=(width: 0.2, height: 0.2)",
-        "lattice=Hexagonal",
-    ]
-    .map(String::from)
-    .to_vec();
+    let mut periodic: Vec<String> = sph_ecs::testing::PERIODIC_BOX.map(String::from).to_vec();
     // The same box on the square lattice is a valid scene: the lattice is what is refused.
-    let square = sph_ecs::scene::parse(text, path, &periodic[..7]);
+    let square = sph_ecs::scene::parse(text, path, &periodic);
     assert!(square.is_ok(), "{:?}", square.err());
+    periodic.push("lattice=Hexagonal".to_string());
     let e = sph_ecs::scene::parse(text, path, &periodic).expect_err("periodic hexagonal");
     assert!(e.to_string().contains("lattice"), "{e}");
 }
@@ -235,56 +225,15 @@ fn a_column_reads_its_own_width_and_height_at_the_start_on_either_lattice() {
 }
 
 #[test]
-fn the_start_lattices_moment_is_the_sum_over_the_particles_as_they_are_placed() {
-    use sph_ecs::numerics::kernels::{Kernel, WendlandC2};
-    use sph_ecs::numerics::moments::{
-        lattice_first_moment, moment_term, start_first_moment, start_moment_scalar,
-    };
-    use sph_ecs::scene::start::StartCell;
-    let (l0, h) = (0.005, 0.0065);
-    let square = start_first_moment::<WendlandC2>(l0, h, StartCell::square(l0));
-    assert_eq!(square, lattice_first_moment::<WendlandC2>(l0, h));
-    // A column large enough that one particle in its middle sees a full support.
-    // The masses are eq. (17)'s for the scene's kernel: the one the moments are taken with.
-    let sets = [
-        "spacing=0.005",
-        "kernel=WendlandC2",
-        "h_ratio=1.3",
-        "column.width=0.1",
-        "column.height=0.1",
-        "time_step=1e-5",
-        "lattice=Hexagonal",
-    ];
-    let scene = TinyWorld::scene(&sets);
-    let cell = scene.start_cell();
-    let mut w = TinyWorld::from_scene(&scene);
-    let sites = fluid(&mut w);
-    let middle = DVec2::new(0.05, 0.05);
-    let a = sites
-        .iter()
-        .min_by(|p, q| (p.0 - middle).length().total_cmp(&(q.0 - middle).length()))
-        .unwrap()
-        .0;
-    let k = WendlandC2::new(h);
-    let mut direct = glam::DMat2::ZERO;
-    for &(b, m) in &sites {
-        let rab = a - b;
-        let r = rab.length();
-        if r > 0.0 && r < k.support() {
-            direct += moment_term(m / scene.rho0, k.grad(rab, r), rab);
-        }
-    }
-    let hex = start_first_moment::<WendlandC2>(l0, h, cell);
-    assert!(
-        direct.abs_diff_eq(hex, 1e-9),
-        "direct {direct:?} vs start lattice {hex:?}"
-    );
-    // Not the square lattice's: a correction taken there is ~1 % off on this lattice.
-    let scalar = start_moment_scalar::<WendlandC2>(l0, h, cell);
-    assert!(
-        scalar / square.y_axis.y - 1.0 > 5e-3,
-        "{scalar} vs {}",
-        square.y_axis.y
-    );
-    assert!((scalar - 0.5 * (hex.x_axis.x + hex.y_axis.y)).abs() < 1e-15);
+fn the_settling_phase_is_its_own_plugin_and_outlives_a_replaced_integrator() {
+    use sph_ecs::app::simulation::Simulation;
+    use sph_ecs::app::sph_app::SphApp;
+    let s = TinyWorld::scene(&["settling=Damped(rate:20.0,until:Seconds(1.0))"]);
+    let app = SphApp::new().disable_plugin("integrator");
+    let plan = Simulation::from_app(&app, &s).unwrap().plan();
+    assert!(plan.contains("runs     damp_settling"), "{plan}");
+    assert!(!plan.contains("symplectic"), "{plan}");
+    let app = SphApp::new().disable_plugin("settling");
+    let plan = Simulation::from_app(&app, &s).unwrap().plan();
+    assert!(!plan.contains("damp_settling"), "{plan}");
 }
