@@ -1,6 +1,6 @@
 //! Lattice-normalised kernel gradient: the continuity and pressure terms divided by the first
-//! moment M of the initial lattice (numerics/moments.rs), so that they are exact for a linear
-//! field on that lattice, as eq. (17)'s mass makes the density sum exact there. At fixed h / l0
+//! moment M of the square lattice at the run's l0 and h, whatever the start lattice
+//! (numerics/moments.rs), so that they are exact for a linear field on that lattice, as eq. (17)'s mass makes the density sum exact there. At fixed h / l0
 //! M does not tend to the identity as l0 → 0 (Wendland C2 at h = 1.3 l0: M = 0.964 I), and a
 //! still tank then settles 3.8 % above hydrostatic at every resolution.
 
@@ -24,7 +24,7 @@ impl LatticeGradient {
     /// The correction for kernel `K` at the run's spacing and smoothing length. The square
     /// lattice's M on any start lattice: the hexagonal start's own (0.974 against 0.964 for
     /// Wendland C2 at h = 1.3 l0) was measured to leave the still tank's pressure 1.2 % off at
-    /// every resolution (docs/VALIDATION.md, 2026-12-21, evening).
+    /// 2 s at every resolution, and worse at 10 s (docs/VALIDATION.md, 2026-12-21, evening).
     pub fn new<K: Kernel>(params: &SimParams) -> Self {
         let m = lattice_first_moment::<K>(params.spacing, params.h);
         LatticeGradient {

@@ -61,7 +61,8 @@ impl StartCell {
     /// Gaps between a column's right and top edges and the centres of its outermost particles
     /// (x, y), m: ½ l0 on the square lattice; on the hexagonal one the odd rows end ax/4 from the
     /// edge. Adding them to a particle's centre makes a column's front and height read exactly
-    /// its size at t = 0 on either lattice.
+    /// its size at t = 0 on either lattice. On the hexagonal lattice this needs an odd row, i.e.
+    /// at least two rows, which the scene check demands.
     pub fn edge_gaps(&self) -> (f64, f64) {
         ((0.5 - 0.5 * self.row_shift) * self.ax, 0.5 * self.ay)
     }

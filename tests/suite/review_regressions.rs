@@ -216,6 +216,7 @@ fn disabling_any_builtin_plugin_does_not_panic() {
         "ghosts",
         "free surface",
         "momentum",
+        "kernel correction",
         "integrator",
         "settling",
         "health",

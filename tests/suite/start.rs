@@ -194,17 +194,14 @@ fn a_scene_without_settling_skips_the_damping_and_bad_starts_are_refused() {
 fn a_column_reads_its_own_width_and_height_at_the_start_on_either_lattice() {
     use sph_ecs::app::simulation::Simulation;
     use sph_ecs::output::diagnostics::sample;
+    use sph_ecs::validate::still_tank;
+    // At l0 = 5 mm the hexagonal column of height 0.1 m has 21 rows, that of 0.095 m 20.
     for lattice in ["Square", "Hexagonal"] {
-        for l0 in ["0.005", "0.0025"] {
+        for (l0, height) in [("0.005", 0.1), ("0.005", 0.095), ("0.0025", 0.1)] {
             let lat = format!("lattice={lattice}");
             let sp = format!("spacing={l0}");
-            let scene = TinyWorld::scene(&[
-                &sp,
-                "column.width=0.1",
-                "column.height=0.1",
-                "time_step=1e-5",
-                &lat,
-            ]);
+            let ch = format!("column.height={height}");
+            let scene = TinyWorld::scene(&[&sp, "column.width=0.1", &ch, "time_step=1e-5", &lat]);
             let mut sim = Simulation::new(&scene);
             let s = sample(
                 &sim.snapshot(),
@@ -216,10 +213,20 @@ fn a_column_reads_its_own_width_and_height_at_the_start_on_either_lattice() {
             // the front would read 0.1 + ax/4.
             assert!((s.front - 0.1).abs() < 1e-12, "{lattice} {l0}: {}", s.front);
             assert!(
-                (s.column_height - 0.1).abs() < 1e-12,
+                (s.column_height - height).abs() < 1e-12,
                 "{lattice} {l0}: {}",
                 s.column_height
             );
+            if height == still_tank::DEPTH {
+                let e = still_tank::errors(
+                    &sim.snapshot(),
+                    scene.rho0,
+                    scene.gravity,
+                    (scene.spacing, scene.h()),
+                    scene.start_cell(),
+                );
+                assert!(e.surface_drift.abs() < 1e-12, "{lattice} {l0}: {e:?}");
+            }
         }
     }
 }
@@ -228,8 +235,23 @@ fn a_column_reads_its_own_width_and_height_at_the_start_on_either_lattice() {
 fn the_settling_phase_is_its_own_plugin_and_outlives_a_replaced_integrator() {
     use sph_ecs::app::simulation::Simulation;
     use sph_ecs::app::sph_app::SphApp;
+    use sph_ecs::plugins::api::SphPlugin;
+    /// An integrator that adds nothing: what a user's own integrator plugin replaces.
+    struct NoIntegrator;
+    impl SphPlugin for NoIntegrator {
+        fn name(&self) -> &'static str {
+            "integrator"
+        }
+        fn build(&self, _: &mut bevy_ecs::world::World) {}
+    }
     let s = TinyWorld::scene(&["settling=Damped(rate:20.0,until:Seconds(1.0))"]);
-    let app = SphApp::new().disable_plugin("integrator");
+    let plan = Simulation::from_app(&SphApp::new(), &s).unwrap().plan();
+    let (integrate, damp) = (plan.find("symplectic"), plan.find("runs     damp_settling"));
+    assert!(
+        integrate.is_some() && damp.is_some() && integrate < damp,
+        "the damping runs after the integrator:\n{plan}"
+    );
+    let app = SphApp::new().replace_plugin("integrator", NoIntegrator);
     let plan = Simulation::from_app(&app, &s).unwrap().plan();
     assert!(plan.contains("runs     damp_settling"), "{plan}");
     assert!(!plan.contains("symplectic"), "{plan}");
