@@ -1,8 +1,9 @@
 //! Lattice-normalised kernel gradient: the continuity and pressure terms divided by the first
 //! moment M of the square lattice at the run's l0 and h, whatever the start lattice
-//! (numerics/moments.rs), so that they are exact for a linear field on that lattice, as eq. (17)'s mass makes the density sum exact there. At fixed h / l0
-//! M does not tend to the identity as l0 → 0 (Wendland C2 at h = 1.3 l0: M = 0.964 I), and a
-//! still tank then settles 3.8 % above hydrostatic at every resolution.
+//! (numerics/moments.rs), so that they are exact for a linear field on that lattice, as eq.
+//! (17)'s mass makes the density sum exact there. At fixed h / l0 M does not tend to the
+//! identity as l0 → 0 (Wendland C2 at h = 1.3 l0: M = 0.964 I), and a still tank then settles
+//! 3.8 % above hydrostatic at every resolution.
 
 use glam::DVec2;
 
