@@ -14,7 +14,7 @@ use crate::ecs::resources::{
 use crate::numerics::eos::Tait;
 use crate::numerics::kernels::{ActiveKernel, Kernel};
 use crate::numerics::solver_arrays::SolverArrays;
-use crate::scene::start::{Lattice, hexagonal_cells, hexagonal_position};
+use crate::scene::start::Lattice;
 use crate::scene::{
     Boundary, Diffusion, FreeSurfaceChoice, IntegratorChoice, KernelGradient, Scene, ViscousModel,
 };
@@ -332,21 +332,9 @@ fn spawn_fluid(world: &mut World, s: &Scene, eos: &Tait, mass: f64, state: &Star
 /// The fluid's start positions on the scene's lattice (with their count), and the area each
 /// particle stands for, m².
 fn fluid_sites(s: &Scene) -> (impl Iterator<Item = DVec2>, usize, f64) {
-    let (l0, lattice) = (s.spacing, s.lattice);
-    let (nx, ny, ax, ay) = match lattice {
-        Lattice::Square => {
-            let (nx, ny) = s.column_cells();
-            (nx, ny, l0, l0)
-        }
-        Lattice::Hexagonal => hexagonal_cells(s.column.width, s.column.height, l0),
-    };
-    let sites = (0..ny).flat_map(move |j| {
-        (0..nx).map(move |i| match lattice {
-            Lattice::Square => DVec2::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0),
-            Lattice::Hexagonal => hexagonal_position(i, j, ax, ay).into(),
-        })
-    });
-    (sites, (nx * ny) as usize, ax * ay)
+    let (nx, ny, cell) = s.start_lattice();
+    let sites = (0..ny).flat_map(move |j| (0..nx).map(move |i| cell.site(i, j).into()));
+    (sites, (nx * ny) as usize, cell.ax * cell.ay)
 }
 
 /// Summed density sees only masses: each particle (fluid, wall or ghost) gets its share of its

@@ -30,11 +30,18 @@ pub fn hexagonal_cells(width: f64, height: f64, l0: f64) -> (u64, u64, f64, f64)
     (nx, ny, ax, height / ny as f64)
 }
 
+/// The shift of the hexagonal lattice's odd rows against its even rows, as a fraction of ax.
+pub const HEXAGONAL_ROW_SHIFT: f64 = 0.5;
+
 /// The position of particle (i, j) of the hexagonal lattice of [`hexagonal_cells`]: even rows
 /// from ax/4, odd rows from 3ax/4, so both rows keep the same gap to the walls on average.
 pub fn hexagonal_position(i: u64, j: u64, ax: f64, ay: f64) -> (f64, f64) {
-    let offset = if j.is_multiple_of(2) { 0.25 } else { 0.75 };
-    ((i as f64 + offset) * ax, (j as f64 + 0.5) * ay)
+    let cell = StartCell {
+        ax,
+        ay,
+        row_shift: HEXAGONAL_ROW_SHIFT,
+    };
+    cell.site(i, j)
 }
 
 /// The start lattice's cell: spacings along and across rows, and the shift of odd rows.
@@ -66,21 +73,38 @@ impl StartCell {
     pub fn edge_gaps(&self) -> (f64, f64) {
         ((0.5 - 0.5 * self.row_shift) * self.ax, 0.5 * self.ay)
     }
+
+    /// The centre of particle (i, j), m: even rows start ½(1 − shift)·ax from the column's left
+    /// side, odd rows ½(1 + shift)·ax, so both keep the same mean gap to the walls.
+    pub fn site(&self, i: u64, j: u64) -> (f64, f64) {
+        let half_shift = 0.5 * self.row_shift;
+        let offset = if j.is_multiple_of(2) {
+            0.5 - half_shift
+        } else {
+            0.5 + half_shift
+        };
+        ((i as f64 + offset) * self.ax, (j as f64 + 0.5) * self.ay)
+    }
 }
 
 impl super::Scene {
     /// The cell of the lattice this scene's fluid column starts on.
     pub fn start_cell(&self) -> StartCell {
+        self.start_lattice().2
+    }
+
+    /// The fluid column's start lattice: its columns and rows of particles, and its cell.
+    pub fn start_lattice(&self) -> (u64, u64, StartCell) {
         match self.lattice {
-            Lattice::Square => StartCell::square(self.spacing),
+            Lattice::Square => {
+                let (nx, ny) = self.column_cells();
+                (nx, ny, StartCell::square(self.spacing))
+            }
             Lattice::Hexagonal => {
-                let (_, _, ax, ay) =
+                let (nx, ny, ax, ay) =
                     hexagonal_cells(self.column.width, self.column.height, self.spacing);
-                StartCell {
-                    ax,
-                    ay,
-                    row_shift: 0.5,
-                }
+                let row_shift = HEXAGONAL_ROW_SHIFT;
+                (nx, ny, StartCell { ax, ay, row_shift })
             }
         }
     }
