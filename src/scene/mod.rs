@@ -721,13 +721,26 @@ impl Scene {
     /// Particle count estimate (fluid + wall + ghost) used to refuse huge scenes before allocating;
     /// `u64::MAX` when the count does not fit in a u64.
     pub fn particle_estimate(&self) -> u64 {
-        let (nx, ny) = self.column_cells();
+        let (nx, ny, _) = self.start_lattice();
         let layers = self.boundary.layers() as u64;
         // Saturating: a huge tank must be refused, not wrap around to a small count.
-        let per_layer = ((self.tank.length / self.spacing) as u64)
-            .saturating_add(((self.tank.height / self.spacing) as u64).saturating_mul(2))
+        // Per layer, as setup lays them: a floor row (and a ceiling row) unless periodic in y,
+        // spanning the side walls' corners unless periodic in x, and the two side columns
+        // unless periodic in x.
+        let (px, py) = (self.periodic.x, self.periodic.y);
+        let corners = if px { 0 } else { 2 * layers };
+        let row = ((self.tank.length / self.spacing) as u64).saturating_add(corners);
+        let rows = match (py, self.ceiling) {
+            (true, _) => 0,
+            (false, true) => 2,
+            (false, false) => 1,
+        };
+        let sides = if px { 0 } else { 2 };
+        let per_layer = row
+            .saturating_mul(rows)
+            .saturating_add(((self.tank.height / self.spacing) as u64).saturating_mul(sides))
             .saturating_add(1);
-        let boundary = layers.saturating_mul(per_layer.saturating_add(2 * layers));
+        let boundary = layers.saturating_mul(per_layer);
         nx.saturating_mul(ny).saturating_add(boundary)
     }
 }

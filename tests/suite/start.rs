@@ -259,3 +259,28 @@ fn the_settling_phase_is_its_own_plugin_and_outlives_a_replaced_integrator() {
     let plan = Simulation::from_app(&app, &s).unwrap().plan();
     assert!(!plan.contains("damp_settling"), "{plan}");
 }
+
+/// The budget check's estimate counts every particle setup builds, for layered walls with a
+/// ceiling (the channel's floor and ceiling rows, which the estimate used to count once) and for
+/// a hexagonal start; and it stays close, not a loose bound.
+#[test]
+fn the_particle_estimate_covers_the_ceiling_and_the_hexagonal_start() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (file, sets) in [
+        ("scenes/poiseuille.ron", &[][..]),
+        ("scenes/poiseuille.ron", &["boundary=Dynamic(4)"][..]),
+        ("scenes/dambreak_accurate.ron", &[][..]),
+        ("scenes/dambreak_modern.ron", &["ceiling=true"][..]),
+    ] {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let scene = sph_ecs::scene::load(&root.join(file), &sets).unwrap().scene;
+        let built = sph_ecs::app::simulation::Simulation::new(&scene)
+            .info()
+            .total() as u64;
+        let estimate = scene.particle_estimate();
+        assert!(
+            built <= estimate && estimate <= built + built / 2,
+            "{file} {sets:?}: estimated {estimate}, built {built}"
+        );
+    }
+}
