@@ -724,12 +724,13 @@ impl Scene {
         let (nx, ny, _) = self.start_lattice();
         let layers = self.boundary.layers() as u64;
         // Saturating: a huge tank must be refused, not wrap around to a small count.
-        // Per layer, as setup lays them: a floor row (and a ceiling row) unless periodic in y,
-        // spanning the side walls' corners unless periodic in x, and the two side columns
-        // unless periodic in x.
+        // Per layer, as setup lays them (rounded as there): a floor row (and a ceiling row)
+        // unless periodic in y, spanning the side walls' corners unless periodic in x, and the
+        // two side columns unless periodic in x.
+        let cells = |len: f64| (len / self.spacing).round() as u64;
         let (px, py) = (self.periodic.x, self.periodic.y);
         let corners = if px { 0 } else { 2 * layers };
-        let row = ((self.tank.length / self.spacing) as u64).saturating_add(corners);
+        let row = cells(self.tank.length).saturating_add(corners);
         let rows = match (py, self.ceiling) {
             (true, _) => 0,
             (false, true) => 2,
@@ -738,8 +739,7 @@ impl Scene {
         let sides = if px { 0 } else { 2 };
         let per_layer = row
             .saturating_mul(rows)
-            .saturating_add(((self.tank.height / self.spacing) as u64).saturating_mul(sides))
-            .saturating_add(1);
+            .saturating_add(cells(self.tank.height).saturating_mul(sides));
         let boundary = layers.saturating_mul(per_layer);
         nx.saturating_mul(ny).saturating_add(boundary)
     }

@@ -33,17 +33,6 @@ pub fn hexagonal_cells(width: f64, height: f64, l0: f64) -> (u64, u64, f64, f64)
 /// The shift of the hexagonal lattice's odd rows against its even rows, as a fraction of ax.
 pub const HEXAGONAL_ROW_SHIFT: f64 = 0.5;
 
-/// The position of particle (i, j) of the hexagonal lattice of [`hexagonal_cells`]: even rows
-/// from ax/4, odd rows from 3ax/4, so both rows keep the same gap to the walls on average.
-pub fn hexagonal_position(i: u64, j: u64, ax: f64, ay: f64) -> (f64, f64) {
-    let cell = StartCell {
-        ax,
-        ay,
-        row_shift: HEXAGONAL_ROW_SHIFT,
-    };
-    cell.site(i, j)
-}
-
 /// The start lattice's cell: spacings along and across rows, and the shift of odd rows.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StartCell {

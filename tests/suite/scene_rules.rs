@@ -234,14 +234,15 @@ fn time_step_bound_end_and_snapshots() {
 
 #[test]
 fn particle_count_limit() {
-    // 0.1 m / 1e-5 m = 10⁴ per side: 10⁸ fluid particles, plus (4 + 1) rows of wall and ghost
-    // particles, each 49,999 + 2 × 29,999 + 1 + 2 × 4 long (the divisions truncate).
+    // 0.1 m / 1e-5 m = 10⁴ per side: 10⁸ fluid particles, plus (4 + 1) layers of wall and ghost
+    // particles, each a floor row of 50,000 + 2 × 5 (the corners) and two sides of 30,000, as
+    // setup lays them.
     refused_text(
         &dambreak()
             .replace("spacing: 0.005", "spacing: 1e-5")
             .replace("time_step: 5e-5", "time_step: 1e-8"),
         "spacing: 1e-5",
-        "the scene asks for about 100550040 particles, which would need about 56.2 GiB; at most 50000000 are allowed",
+        "the scene asks for about 100550050 particles, which would need about 56.2 GiB; at most 50000000 are allowed",
     );
 }
 

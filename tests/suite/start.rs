@@ -4,7 +4,7 @@
 use glam::DVec2;
 use sph_ecs::ecs::components::{Kind, Mass, Position, Velocity};
 use sph_ecs::ecs::resources::TimeStep;
-use sph_ecs::scene::start::{hexagonal_cells, hexagonal_position};
+use sph_ecs::scene::start::{HEXAGONAL_ROW_SHIFT, StartCell, hexagonal_cells};
 use sph_ecs::testing::TinyWorld;
 
 /// Positions and masses of a world's fluid.
@@ -25,8 +25,10 @@ fn the_hexagonal_lattice_is_near_regular_with_six_neighbours_and_particles_of_ar
             "area {} l0²",
             ax * ay / (l0 * l0)
         );
+        let row_shift = HEXAGONAL_ROW_SHIFT;
+        let cell = StartCell { ax, ay, row_shift };
         let sites: Vec<DVec2> = (0..ny.min(8))
-            .flat_map(|j| (0..nx.min(8)).map(move |i| hexagonal_position(i, j, ax, ay).into()))
+            .flat_map(|j| (0..nx.min(8)).map(move |i| cell.site(i, j).into()))
             .collect();
         // The regular lattice of area l0² has its six neighbours at 1.075 l0; a square lattice
         // has four at l0 and four at 1.41 l0.
@@ -260,9 +262,9 @@ fn the_settling_phase_is_its_own_plugin_and_outlives_a_replaced_integrator() {
     assert!(!plan.contains("damp_settling"), "{plan}");
 }
 
-/// The budget check's estimate counts every particle setup builds, for layered walls with a
-/// ceiling (the channel's floor and ceiling rows, which the estimate used to count once) and for
-/// a hexagonal start; and it stays close, not a loose bound.
+/// The budget check's estimate counts every particle setup builds: for layered walls exactly
+/// as setup lays them (with a ceiling, periodic in x, a hexagonal start), so a scene at the limit
+/// cannot slip past it.
 #[test]
 fn the_particle_estimate_covers_the_ceiling_and_the_hexagonal_start() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -274,13 +276,12 @@ fn the_particle_estimate_covers_the_ceiling_and_the_hexagonal_start() {
     ] {
         let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
         let scene = sph_ecs::scene::load(&root.join(file), &sets).unwrap().scene;
-        let built = sph_ecs::app::simulation::Simulation::new(&scene)
-            .info()
-            .total() as u64;
+        let info = sph_ecs::app::simulation::Simulation::new(&scene).info();
         let estimate = scene.particle_estimate();
-        assert!(
-            built <= estimate && estimate <= built + built / 2,
-            "{file} {sets:?}: estimated {estimate}, built {built}"
+        assert_eq!(
+            estimate,
+            (info.fluid + info.wall + info.ghost) as u64,
+            "{file} {sets:?}: {info:?}"
         );
     }
 }
