@@ -48,7 +48,7 @@ pub enum PairSums {
 }
 
 /// The default skin as a fraction of the support; measured in docs/PERFORMANCE.md.
-pub const DEFAULT_SKIN: f64 = 0.15;
+pub use crate::scene::DEFAULT_SKIN;
 
 /// The neighbour lists: bit masks over the candidates of each particle's 3×3 cell block.
 #[derive(Clone, Debug, Default)]

@@ -1095,10 +1095,18 @@ fn check_shifting(s: &Scene) -> Check {
     Ok(())
 }
 
+/// The neighbour lists' default skin, as a fraction of the kernel support (the numerics' lists
+/// use it; it lives here so the checks below can derive their limits from it).
+pub const DEFAULT_SKIN: f64 = 0.15;
+
 /// Largest move per step, as a fraction of h, that a shift or the transport velocity may make
-/// after the neighbour rebuild: the lists' half skin is 0.15 h (`DEFAULT_SKIN` of the 2h
-/// support), and the rest is left for the predictor's drift.
+/// after the neighbour rebuild: the lists' half skin is `DEFAULT_SKIN` h (half of
+/// `DEFAULT_SKIN` × the 2h support), and the rest is left for the predictor's drift.
 const MAX_MOVE: f64 = 0.1;
+const _: () = assert!(
+    MAX_MOVE < DEFAULT_SKIN,
+    "a move must fit in the lists' half skin"
+);
 
 /// Summation density and the transport velocity: closed or periodic flows only.
 fn check_closed_flow_options(s: &Scene) -> Check {

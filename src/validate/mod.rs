@@ -8,6 +8,7 @@ pub mod analytic;
 pub mod analytic_report;
 pub mod dambreak;
 pub mod far_wall;
+pub mod front_speed;
 pub mod metrics;
 pub mod poiseuille;
 pub mod report;

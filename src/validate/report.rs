@@ -4,6 +4,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::dambreak::{self, DamResult, Reference, Z_MAX};
+use super::front_speed::{
+    RITTER_TIP_SPEED, SPEED_WINDOW, front_speed, ritter_depth, shifted_difference,
+};
 use super::metrics::{curve_rms, first_reach, observed_order};
 use super::still_tank::{self, TankResult};
 use super::{Options, Preset, presets};
@@ -511,12 +514,13 @@ fn convergence_section(
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "\n## 4. Convergence of the square dam break\n\nRMS difference in Z between successive resolutions over T from 0 to where the finer run reaches Z = {Z_MAX}; observed order p = log2(d_coarse / d_fine).\n\n| preset | pair | RMS difference in Z | observed order |\n|---|---|---|---|"
+        "\n## 4. Convergence of the square dam break\n\nRMS difference in Z between successive resolutions over T from 0 to where the finer run reaches Z = {Z_MAX}; observed order p = log2(d_coarse / d_fine). \"Shift\" is the delay s (in T) of the coarser run that minimises the RMS of Z_coarse(T − s) − Z_fine(T) over the same range (negative: the coarser run lags), and the RMS and order after it: what is left once the lag is taken out.\n\n| preset | pair | RMS difference in Z | observed order | shift (T) | RMS after the shift | order after the shift |\n|---|---|---|---|---|---|---|"
     );
     for p in presets {
         let runs: Vec<&DamResult> = square.iter().filter(|r| r.preset == p.name).collect();
         convergence_rows(&mut md, &p.name, &runs);
     }
+    front_speed_table(&mut md, presets, square);
     // The figures after the table, so the table stays one table.
     md += "\n";
     for p in presets {
@@ -538,29 +542,67 @@ fn convergence_section(
     Ok(md)
 }
 
-/// The convergence table's rows of one preset, one per pair of successive resolutions.
+/// The convergence table's rows of one preset, one per pair of successive resolutions: the
+/// raw difference and the difference after the best time shift, each with its observed order.
 fn convergence_rows(md: &mut String, name: &str, runs: &[&DamResult]) {
-    let mut diffs = Vec::new();
+    let (mut raw, mut moved) = (Vec::new(), Vec::new());
+    // The order needs two differences, so the first pair of a preset has none.
+    let order = |d: &[Option<f64>]| match d.len() {
+        n if n >= 2 => d[n - 2]
+            .zip(d[n - 1])
+            .and_then(|(a, b)| observed_order(a, b)),
+        _ => None,
+    };
     for w in runs.windows(2) {
-        let d = first_reach(&w[1].front, Z_MAX)
-            .and_then(|t1| curve_rms(&w[0].front, &w[1].front, 0.0, t1, 200));
-        diffs.push(d);
-        // The order needs two differences, so the first pair of a preset has none.
-        let order = match diffs.len() {
-            n if n >= 2 => diffs[n - 2]
-                .zip(diffs[n - 1])
-                .and_then(|(a, b)| observed_order(a, b)),
-            _ => None,
-        };
+        raw.push(
+            first_reach(&w[1].front, Z_MAX)
+                .and_then(|t1| curve_rms(&w[0].front, &w[1].front, 0.0, t1, 200)),
+        );
+        let shifted = shifted_difference(&w[0].front, &w[1].front, Z_MAX);
+        moved.push(shifted.map(|s| s.1));
         let _ = writeln!(
             md,
-            "| {} | {} → {} | {} | {} |",
+            "| {} | {} → {} | {} | {} | {} | {} | {} |",
             name,
             w[0].cells,
             w[1].cells,
-            f(d, 4),
-            f(order, 2)
+            f(raw[raw.len() - 1], 4),
+            f(order(&raw), 2),
+            f(shifted.map(|s| s.0), 3),
+            f(shifted.map(|s| s.1), 4),
+            f(order(&moved), 2)
         );
+    }
+}
+
+/// The late front speed per preset and resolution against Ritter's tip (see
+/// [`front_speed`](super::front_speed)): speed, deficit, the depth it implies in l0, and the
+/// deficit's observed order between successive resolutions.
+fn front_speed_table(md: &mut String, presets: &[Preset], square: &[DamResult]) {
+    let (t0, t1) = SPEED_WINDOW;
+    let _ = writeln!(
+        md,
+        "\nFront speed dZ/dT fitted over T in [{t0}, {t1}] against Ritter's frictionless tip, dZ/dT = {RITTER_TIP_SPEED}: a point of Ritter's layer δ deep moves at 2 − 3√(δ/a), so a front where the layer is a fixed fraction of l0 deep has a deficit that falls as √l0 (order ½). \"Depth\" is the δ/l0 that the deficit implies.\n\n| preset | a/l0 | dZ/dT | deficit | depth δ/l0 | deficit order |\n|---|---|---|---|---|---|"
+    );
+    for p in presets {
+        let mut last: Option<f64> = None;
+        for r in square.iter().filter(|r| r.preset == p.name) {
+            let speed = front_speed(&r.front, SPEED_WINDOW);
+            let deficit = speed.map(|s| RITTER_TIP_SPEED - s);
+            let depth = speed.and_then(ritter_depth).map(|d| d * r.cells as f64);
+            let order = last.zip(deficit).and_then(|(a, b)| observed_order(a, b));
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} |",
+                p.name,
+                r.cells,
+                f(speed, 3),
+                f(deficit, 3),
+                f(depth, 2),
+                f(order, 2)
+            );
+            last = deficit;
+        }
     }
 }
 
