@@ -1095,8 +1095,9 @@ fn check_shifting(s: &Scene) -> Check {
     Ok(())
 }
 
-/// The neighbour lists' default skin, as a fraction of the kernel support (the numerics' lists
-/// use it; it lives here so the checks below can derive their limits from it).
+/// The neighbour lists' default skin, as a fraction of the kernel support; measured in
+/// docs/PERFORMANCE.md (the numerics' lists use it; it lives here so the checks below can derive
+/// their limits from it).
 pub const DEFAULT_SKIN: f64 = 0.15;
 
 /// Largest move per step, as a fraction of h, that a shift or the transport velocity may make

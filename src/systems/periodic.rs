@@ -11,7 +11,7 @@ use glam::DVec2;
 use crate::ecs::components::Position;
 use crate::ecs::resources::SimParams;
 use crate::numerics::cell_grid::GridError;
-use crate::numerics::solver_arrays::SolverArrays;
+use crate::numerics::solver_arrays::{DEFAULT_SKIN, NeighbourMode, SolverArrays};
 use crate::systems::health::{Failure, Health};
 use crate::systems::neighbours::{GatherScratch, gather_unsorted};
 
@@ -97,9 +97,15 @@ fn images_and_sort(
 }
 
 /// (source slot, shift) of every image the particles in the arrays need: those within the
-/// support plus a full skin (0.3 support) of a periodic edge.
+/// support plus two skins of a periodic edge (the lists' radius is support + skin, and each
+/// particle of a pair may move half a skin while they hold; the second half skin is spare).
 fn images_of(a: &SolverArrays, pb: &PeriodicBox, support: f64) -> Vec<(u32, DVec2)> {
-    let reach = 1.3 * support;
+    // The cells mode re-sorts every step; it keeps the default's reach, as before.
+    let skin = match a.mode {
+        NeighbourMode::Lists { skin } => skin,
+        NeighbourMode::Cells => DEFAULT_SKIN,
+    };
+    let reach = (1.0 + 2.0 * skin) * support;
     let (lo, len) = (pb.lo, pb.len);
     let mut new = Vec::new();
     for i in 0..a.len() {

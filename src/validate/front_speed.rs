@@ -73,12 +73,19 @@ pub fn shifted_difference(
 mod tests {
     use super::*;
 
-    /// Ritter's front at depth δ/a = d: Z = 1 + (2 − 3√d) T.
+    /// A front that accelerates until T = 1.5 and then moves as Ritter's layer δ/a = d deep,
+    /// Z = 1 + (2 − 3√d) T from there: only the speed inside the window gives d back.
     fn ritter_front(d: f64) -> Vec<(f64, f64)> {
+        let late = RITTER_TIP_SPEED - 3.0 * d.sqrt();
         (0..=300)
             .map(|i| {
                 let t = i as f64 * 0.01;
-                (t, 1.0 + (RITTER_TIP_SPEED - 3.0 * d.sqrt()) * t)
+                let z = if t < 1.5 {
+                    1.0 + late * (1.5 - (1.5 - t).powi(2) / 1.5) - 0.75 * late
+                } else {
+                    1.0 + late * t - 0.75 * late
+                };
+                (t, z)
             })
             .collect()
     }
@@ -88,7 +95,7 @@ mod tests {
         for d in [0.0025, 0.01, 0.04] {
             let s = front_speed(&ritter_front(d), SPEED_WINDOW).unwrap();
             let got = ritter_depth(s).unwrap();
-            assert!((got - d).abs() < 1e-9 * d.max(1.0), "{d}: {got}");
+            assert!((got - d).abs() < 1e-9 * d, "{d}: {got}");
         }
         // At or above the tip's speed there is no depth.
         assert_eq!(ritter_depth(RITTER_TIP_SPEED), None);

@@ -521,7 +521,7 @@ fn convergence_section(
         convergence_rows(&mut md, &p.name, &runs);
     }
     front_speed_table(&mut md, presets, square);
-    // The figures after the table, so the table stays one table.
+    // The figures after the tables, so each table stays one table.
     md += "\n";
     for p in presets {
         let curves: Vec<Curve> = square
