@@ -6,7 +6,7 @@
 //! layer δ deep at 2 − 3√(δ/a). A front carried by the leading particle sits where the layer is
 //! about one particle deep: if δ stays a fixed fraction of l0, its speed deficit falls as √l0.
 
-use super::metrics::{curve_rms, first_reach};
+use super::metrics::{curve_rms, first_reach, scan_shifts};
 
 /// The late window of the front's speed, in T: after the surge's acceleration, before the far
 /// wall (Z = 5 in the validation tank).
@@ -55,18 +55,10 @@ pub fn shifted_difference(
     z_max: f64,
 ) -> Option<(f64, f64)> {
     let t1 = first_reach(fine, z_max)?;
-    let mut best: Option<(f64, f64)> = None;
-    let steps = 600;
-    for k in 0..=steps {
-        let s = -MAX_SHIFT + 2.0 * MAX_SHIFT * k as f64 / steps as f64;
+    scan_shifts((-MAX_SHIFT, MAX_SHIFT), 600, |s| {
         let moved: Vec<(f64, f64)> = coarse.iter().map(|&(t, z)| (t + s, z)).collect();
-        if let Some(r) = curve_rms(&moved, fine, 0.0, t1, 200)
-            && best.is_none_or(|(_, b)| r < b)
-        {
-            best = Some((s, r));
-        }
-    }
-    best
+        curve_rms(&moved, fine, 0.0, t1, 200)
+    })
 }
 
 #[cfg(test)]

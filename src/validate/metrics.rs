@@ -38,12 +38,22 @@ pub fn rms_shifted(
 /// comparison (so no shift can win by dropping points); returns (shift, RMS).
 pub fn best_shift(sim: &[(f64, f64)], reference: &[(f64, f64)]) -> Option<(f64, f64)> {
     let (_, n0) = rms_shifted(sim, reference, 0.0)?;
+    scan_shifts((-0.5, 1.5), 2000, |s| {
+        rms_shifted(sim, reference, s).and_then(|(r, n)| (n == n0).then_some(r))
+    })
+}
+
+/// The shift among `steps` + 1 evenly spaced in `range` at which `rms` is least (the first such
+/// one); returns (shift, RMS). A fine brute-force scan: the RMS is cheap and need not be unimodal.
+pub fn scan_shifts(
+    (lo, hi): (f64, f64),
+    steps: u32,
+    rms: impl Fn(f64) -> Option<f64>,
+) -> Option<(f64, f64)> {
     let mut best: Option<(f64, f64)> = None;
-    // A fine brute-force scan: the RMS is cheap and need not be unimodal.
-    for k in 0..=2000 {
-        let s = -0.5 + 2.0 * k as f64 / 2000.0;
-        if let Some((r, n)) = rms_shifted(sim, reference, s)
-            && n == n0
+    for k in 0..=steps {
+        let s = lo + (hi - lo) * k as f64 / steps as f64;
+        if let Some(r) = rms(s)
             && best.is_none_or(|(_, b)| r < b)
         {
             best = Some((s, r));
