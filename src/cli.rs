@@ -13,7 +13,7 @@ use crate::scene::health::CheckpointEvery;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Exit code for bad input (scene, arguments, output folder).
+/// Exit code for bad input (scene, arguments, output folder, checkpoint).
 pub const EXIT_INPUT: i32 = 2;
 /// Exit code when a health check stopped the run.
 pub const EXIT_UNSTABLE: i32 = 3;
@@ -52,7 +52,7 @@ pub struct Cli {
     #[arg(long, value_name = "STEPS|TIME")]
     pub checkpoint_every: Option<CheckpointEvery>,
     /// Continue the run from a checkpoint; the scene may change only its end, snapshots,
-    /// output interval, name and health settings.
+    /// output interval, VTK format, reference data, name, description and health settings.
     #[arg(long, value_name = "CHECKPOINT")]
     pub resume: Option<PathBuf>,
 }

@@ -4,8 +4,6 @@
 use std::io::{self, Write};
 use std::path::Path;
 
-use serde::Deserialize;
-
 use super::Snapshot;
 use super::atomic::write_atomic;
 use super::vtk_binary::write_binary_to;
@@ -13,15 +11,8 @@ use super::vtk_binary::write_binary_to;
 /// VTK cell type of a single point.
 pub(super) const VTK_VERTEX: u8 = 1;
 
-/// How `.vtu` snapshots are encoded: the scene's `vtk_format`.
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum VtkFormat {
-    /// zlib-compressed base64, Float32 fields and UInt8 flags: about 20 B per particle.
-    #[default]
-    Binary,
-    /// Text, Float64 fields exact to the last bit: about 70 to 130 B per particle.
-    Ascii,
-}
+/// How `.vtu` snapshots are encoded (defined with the scene, which names it).
+pub use crate::scene::VtkFormat;
 
 /// Writes `snap` as a VTK UnstructuredGrid with one vertex cell per particle, atomically.
 pub fn write_vtu(path: &Path, snap: &Snapshot, format: VtkFormat) -> io::Result<()> {

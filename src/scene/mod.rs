@@ -59,6 +59,16 @@ pub enum KernelChoice {
     Named(String),
 }
 
+/// How `.vtu` snapshots are encoded: the scene's `vtk_format`.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum VtkFormat {
+    /// zlib-compressed base64, Float32 fields and UInt8 flags: about 20 B per particle.
+    #[default]
+    Binary,
+    /// Text, Float64 fields exact to the last bit: about 70 to 130 B per particle.
+    Ascii,
+}
+
 /// Boundary treatment of the tank walls.
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
 pub enum Boundary {
@@ -297,7 +307,7 @@ pub struct Column {
 pub struct Scene {
     /// Short name; the default output folder is `out/<name>/`.
     pub name: String,
-    /// Free text shown in the plan.
+    /// Free text for the reader of the file; the program does not use it.
     #[serde(default)]
     pub description: String,
     /// Gravity magnitude, m/s², acting in −y.
@@ -355,7 +365,7 @@ pub struct Scene {
     pub output_every: u32,
     /// Encoding of the `.vtu` snapshots \[Binary\].
     #[serde(default)]
-    pub vtk_format: crate::output::vtk::VtkFormat,
+    pub vtk_format: VtkFormat,
     /// The tank.
     pub tank: Tank,
     /// The water column.

@@ -50,6 +50,32 @@ fn use_statements(src: &str) -> Vec<String> {
     out
 }
 
+/// The paths written out in code as `crate::a::b::…` outside `use` statements, comments and
+/// `#[cfg(test)]` modules: a dependency as real as an import.
+fn inline_paths(src: &str) -> Vec<String> {
+    let code = match src.find("#[cfg(test)]\nmod tests") {
+        Some(i) => &src[..i],
+        None => src,
+    };
+    let mut out = Vec::new();
+    for line in code.lines() {
+        let line = line.split("//").next().unwrap_or("");
+        let mut rest = line;
+        while let Some(i) = rest.find("crate::") {
+            let before = rest[..i].trim_end();
+            let after = &rest[i + "crate::".len()..];
+            let end = after
+                .find(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':'))
+                .unwrap_or(after.len());
+            if !before.ends_with("use") && !before.ends_with("use crate::{") {
+                out.push(after[..end].trim_end_matches(':').to_string());
+            }
+            rest = &after[end..];
+        }
+    }
+    out
+}
+
 /// Expands `a::{b, c::{d, e}}` into `a::b`, `a::c::d`, `a::c::e`.
 fn expand(path: &str) -> Vec<String> {
     let path: String = path.split_whitespace().collect::<Vec<_>>().join(" ");
@@ -97,6 +123,7 @@ fn graph() -> BTreeMap<String, BTreeSet<String>> {
         let deps: BTreeSet<String> = use_statements(&src)
             .iter()
             .flat_map(|u| expand(u))
+            .chain(inline_paths(&src))
             .filter_map(|p| resolve(&p, &mods))
             .filter(|d| d != name)
             .collect();
@@ -182,4 +209,7 @@ fn the_parser_finds_nested_imports_and_ignores_comments() {
     let src = "use crate::a::{b, c::{d, e as f}};\n// use crate::z;\nuse crate::g;\n#[cfg(test)]\nmod tests {\n    use crate::h;\n}\n";
     let uses: Vec<String> = use_statements(src).iter().flat_map(|u| expand(u)).collect();
     assert_eq!(uses, ["a::b", "a::c::d", "a::c::e", "g"]);
+    let inline =
+        "fn f(x: crate::p::q::T) {} // crate::z::w\nuse crate::g;\nlet y = crate::r::s();\n";
+    assert_eq!(inline_paths(inline), ["p::q::T", "r::s"]);
 }
