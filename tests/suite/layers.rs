@@ -28,15 +28,17 @@ fn modules(root: &Path) -> BTreeMap<String, PathBuf> {
     out
 }
 
+/// The source before its `#[cfg(test)]` module (tests may reach anywhere).
+fn outside_tests(src: &str) -> &str {
+    src.find("#[cfg(test)]\nmod tests")
+        .map_or(src, |i| &src[..i])
+}
+
 /// The text of `use crate::…;` statements outside `#[cfg(test)]` modules (tests may reach
 /// anywhere), each as the path list after `crate::`.
 fn use_statements(src: &str) -> Vec<String> {
-    let code = match src.find("#[cfg(test)]\nmod tests") {
-        Some(i) => &src[..i],
-        None => src,
-    };
     let mut out = Vec::new();
-    let mut rest = code;
+    let mut rest = outside_tests(src);
     while let Some(i) = rest.find("use crate::") {
         let line_start = rest[..i].rfind('\n').map_or(0, |n| n + 1);
         let after = &rest[i + "use crate::".len()..];
@@ -53,12 +55,8 @@ fn use_statements(src: &str) -> Vec<String> {
 /// The paths written out in code as `crate::a::b::…` outside `use` statements, comments and
 /// `#[cfg(test)]` modules: a dependency as real as an import.
 fn inline_paths(src: &str) -> Vec<String> {
-    let code = match src.find("#[cfg(test)]\nmod tests") {
-        Some(i) => &src[..i],
-        None => src,
-    };
     let mut out = Vec::new();
-    for line in code.lines() {
+    for line in outside_tests(src).lines() {
         let line = line.split("//").next().unwrap_or("");
         let mut rest = line;
         while let Some(i) = rest.find("crate::") {
@@ -67,7 +65,7 @@ fn inline_paths(src: &str) -> Vec<String> {
             let end = after
                 .find(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':'))
                 .unwrap_or(after.len());
-            if !before.ends_with("use") && !before.ends_with("use crate::{") {
+            if !before.ends_with("use") {
                 out.push(after[..end].trim_end_matches(':').to_string());
             }
             rest = &after[end..];
