@@ -61,15 +61,8 @@ fn energy_and_max_speed(sim: &mut Simulation) -> (f64, f64) {
 
 /// The slope of the least-squares line through (t, ln y): minus the exponential decay rate.
 pub fn log_slope(samples: &[(f64, f64)]) -> f64 {
-    let n = samples.len() as f64;
-    let (st, sl) = samples
-        .iter()
-        .fold((0.0, 0.0), |(a, b), (t, y)| (a + t, b + y.ln()));
-    let (mt, ml) = (st / n, sl / n);
-    let (num, den) = samples.iter().fold((0.0, 0.0), |(a, b), (t, y)| {
-        (a + (t - mt) * (y.ln() - ml), b + (t - mt) * (t - mt))
-    });
-    num / den
+    let logs: Vec<(f64, f64)> = samples.iter().map(|&(t, y)| (t, y.ln())).collect();
+    super::metrics::slope(&logs).unwrap_or(f64::NAN)
 }
 
 /// Taylor–Green at `cells` particles across the unit box, to t = 2 s: relative errors of max |u|

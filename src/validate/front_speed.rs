@@ -6,7 +6,7 @@
 //! layer δ deep at 2 − 3√(δ/a). A front carried by the leading particle sits where the layer is
 //! about one particle deep: if δ stays a fixed fraction of l0, its speed deficit falls as √l0.
 
-use super::metrics::{curve_rms, first_reach, scan_shifts};
+use super::metrics::{curve_rms, first_reach, scan_shifts, slope};
 
 /// The late window of the front's speed, in T: after the surge's acceleration, before the far
 /// wall (Z = 5 in the validation tank).
@@ -21,23 +21,12 @@ const MAX_SHIFT: f64 = 0.3;
 /// Least-squares slope dZ/dT of `front` (T, Z) over the samples inside `window`; `None` with
 /// fewer than three samples there.
 pub fn front_speed(front: &[(f64, f64)], window: (f64, f64)) -> Option<f64> {
-    let inside: Vec<&(f64, f64)> = front
+    let inside: Vec<(f64, f64)> = front
         .iter()
+        .copied()
         .filter(|p| p.0 >= window.0 && p.0 <= window.1)
         .collect();
-    if inside.len() < 3 {
-        return None;
-    }
-    let n = inside.len() as f64;
-    let (mt, mz) = inside
-        .iter()
-        .fold((0.0, 0.0), |(t, z), p| (t + p.0 / n, z + p.1 / n));
-    let (mut stz, mut stt) = (0.0, 0.0);
-    for p in &inside {
-        stz += (p.0 - mt) * (p.1 - mz);
-        stt += (p.0 - mt) * (p.0 - mt);
-    }
-    (stt > 0.0).then(|| stz / stt)
+    slope(&inside).filter(|_| inside.len() >= 3)
 }
 
 /// The layer depth δ/a at which Ritter's solution moves at `speed` (dZ/dT): ((2 − speed)/3)²;

@@ -16,6 +16,20 @@ pub fn value_at(curve: &[(f64, f64)], x: f64) -> Option<f64> {
     Some(a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0))
 }
 
+/// Slope of the least-squares line through `points`; `None` with fewer than two points or
+/// no spread in x.
+pub fn slope(points: &[(f64, f64)]) -> Option<f64> {
+    let n = points.len() as f64;
+    let (sx, sy) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (mx, my) = (sx / n, sy / n);
+    let (num, den) = points.iter().fold((0.0, 0.0), |(a, b), (x, y)| {
+        (a + (x - mx) * (y - my), b + (x - mx) * (x - mx))
+    });
+    (points.len() >= 2 && den > 0.0).then(|| num / den)
+}
+
 /// RMS of sim(T − shift) − y over the reference points the simulation covers; with the count.
 /// A positive shift delays the simulation (the experiment's gate takes time to lift).
 pub fn rms_shifted(
@@ -142,6 +156,21 @@ mod tests {
         let (s, r) = best_shift(&sim, &exp).unwrap();
         assert!((s - 0.2).abs() < 2e-3, "shift {s}");
         assert!(r < 1e-3, "rms {r}");
+    }
+
+    #[test]
+    fn the_slope_of_a_noisy_line_and_of_too_few_points() {
+        // Alternating ±0.1 about y = 3 − 2x: the residuals move the slope by about 0.01.
+        let pts: Vec<(f64, f64)> = (0..10)
+            .map(|i| {
+                let x = i as f64 * 0.5;
+                (x, 3.0 - 2.0 * x + if i % 2 == 0 { 0.1 } else { -0.1 })
+            })
+            .collect();
+        let s = slope(&pts).unwrap();
+        assert!((s + 2.0).abs() < 0.05, "{s}");
+        assert_eq!(slope(&pts[..1]), None);
+        assert_eq!(slope(&[(1.0, 0.0), (1.0, 2.0)]), None, "no spread in x");
     }
 
     #[test]
