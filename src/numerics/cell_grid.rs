@@ -5,7 +5,7 @@
 use glam::DVec2;
 use std::ops::Range;
 
-/// Why the grid could not be built.
+/// Why the grid or the neighbour lists on it could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GridError {
     /// A position was NaN or infinite.
@@ -14,6 +14,17 @@ pub enum GridError {
     /// The particles spread over more cells than memory allows.
     #[error("particles spread over {0} cells: a particle has escaped the domain")]
     TooManyCells(usize),
+    /// Lists just built could go stale within the coming step: a particle may move further
+    /// than half the skin (half a step at the top speed plus the shifting's allowance).
+    #[error(
+        "the neighbour lists' half skin ({half:.3e} m) is less than a particle's largest move in one step ({reach:.3e} m: half a step at the top speed plus the shifting's allowance), so the lists would miss pairs: use a larger skin (`NeighbourMode::Lists`), a smaller time step or a smaller max_shift"
+    )]
+    SkinTooSmall {
+        /// Largest move before the lists are checked again, m.
+        reach: f64,
+        /// Half the skin, less a rounding hair, m.
+        half: f64,
+    },
 }
 
 /// A uniform grid over the particles' bounding box, rebuilt each step.

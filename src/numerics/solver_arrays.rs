@@ -150,6 +150,12 @@ fn permute<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
     }
 }
 
+/// How far each particle of a pair may move while lists with `skin` (m) for `support` (m) hold:
+/// half the skin, less a hair for rounding.
+fn half_skin(support: f64, skin: f64) -> f64 {
+    0.5 * skin - 1e-9 * support
+}
+
 /// Block rows of at most 64 candidates take one mask word; longer rows take more.
 #[inline(always)]
 fn words_for(len: usize) -> usize {
@@ -349,7 +355,35 @@ impl SolverArrays {
         }
         let skin = self.skin(support);
         self.resort(support, skin)?;
+        if skin > 0.0 {
+            self.check_skin(support, skin, dt)?;
+        }
         Ok(true)
+    }
+
+    /// Fails when the lists just built would not hold for the coming step: `rebuild_due` keeps
+    /// them while every move fits in the half skin, but right after a build only a skin wider
+    /// than twice the step's largest move can (a skin set through the API below the shifting's
+    /// allowance, or a very fast particle). A non-finite speed passes here: the health check
+    /// reports it.
+    fn check_skin(&self, support: f64, skin: f64, dt: f64) -> Result<(), GridError> {
+        let half = half_skin(support, skin);
+        let reach = 0.5 * dt * self.max_speed() + self.move_allowance;
+        if reach > half {
+            return Err(GridError::SkinTooSmall { reach, half });
+        }
+        Ok(())
+    }
+
+    /// The largest particle speed, m/s (NaN speeds are skipped by `f64::max`).
+    fn max_speed(&self) -> f64 {
+        let v2 = |u: &DVec2| u.length_squared();
+        let max2 = if self.len() < PAR_MIN_LEN {
+            self.vel.iter().map(v2).fold(0.0, f64::max)
+        } else {
+            self.vel.par_iter().map(v2).reduce(|| 0.0, f64::max)
+        };
+        max2.sqrt()
     }
 
     /// The lists' skin for `support`, m (0 in the cells mode).
@@ -369,8 +403,7 @@ impl SolverArrays {
         if skin <= 0.0 || self.lists.support != support || self.lists.pos_build.len() != n {
             return true;
         }
-        // Both particles of a pair may move by the half skin; keep a hair of it for rounding.
-        let half = 0.5 * skin - 1e-9 * support;
+        let half = half_skin(support, skin);
         // Maxima are exact whatever the split, so the parallel check stays deterministic.
         // Periodic images move with their sources, and their state is stale until the periodic
         // system refreshes it: only particles of their own count.

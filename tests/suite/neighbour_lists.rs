@@ -4,6 +4,7 @@
 use glam::DVec2;
 use sph_ecs::app::simulation::Simulation;
 use sph_ecs::ecs::components::*;
+use sph_ecs::numerics::cell_grid::GridError;
 use sph_ecs::numerics::solver_arrays::{NeighbourMode, SolverArrays};
 use sph_ecs::perf::dam_break_scene;
 
@@ -140,4 +141,30 @@ fn a_particle_spawned_mid_run_joins_the_arrays_and_moves() {
     sim.world.despawn(e);
     sim.step().unwrap();
     assert_eq!(sim.world.resource::<SolverArrays>().len(), n);
+}
+
+#[test]
+fn a_skin_too_small_for_one_step_s_moves_stops_the_run_with_the_reason() {
+    // The largest shifting allowance a scene may set, 0.1 h, in a skin of 0.02 of the 2h
+    // support (half skin 0.02 h): lists built at the step's start could miss pairs within it.
+    let mut sim = sim_with(NeighbourMode::Lists { skin: 0.02 });
+    let h = sim.params().h;
+    sim.world.resource_mut::<SolverArrays>().move_allowance = 0.1 * h;
+    let err = sim.step().unwrap_err().to_string();
+    assert!(err.contains("half skin"), "{err}");
+    // The same arrays refuse a forced rebuild directly, and accept it without the allowance.
+    let mut a = std::mem::take(&mut *sim.world.resource_mut::<SolverArrays>());
+    let (support, dt) = (sim.params().support(), sim.params().dt);
+    assert!(matches!(
+        a.refresh_neighbours(support, dt, true),
+        Err(GridError::SkinTooSmall { .. })
+    ));
+    a.move_allowance = 0.0;
+    assert_eq!(a.refresh_neighbours(support, dt, true), Ok(true));
+    // The default skin (half skin 0.15 h) holds the allowance: the run goes on.
+    let mut sim = sim_with(NeighbourMode::default());
+    sim.world.resource_mut::<SolverArrays>().move_allowance = 0.1 * h;
+    for _ in 0..3 {
+        sim.step().unwrap();
+    }
 }
