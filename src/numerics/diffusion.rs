@@ -160,7 +160,7 @@ macro_rules! diffusion_pair_term {
             ) {
                 let d = self.pair(p.rho_a, p.rho_b, p.y_a, p.y_b, 1.0, p.rab, p.r, p.grad);
                 *drho_a += d * p.vol_b;
-                *drho_b -= d * p.arrays.vol[p.a];
+                *drho_b -= d * p.vol_a;
             }
             fn names(&self, out: &mut Vec<&'static str>) {
                 out.push(<$t as DiffusionTerm>::NAME);

@@ -10,6 +10,7 @@
 
 use glam::DVec2;
 
+use crate::ecs::components::Kind;
 use crate::ecs::resources::SimParams;
 use crate::numerics::solver_arrays::{SolverArrays, fluid_weight};
 
@@ -32,8 +33,12 @@ pub struct Pair<'a> {
     pub rho_a: f64,
     /// ρ_b, kg/m³.
     pub rho_b: f64,
+    /// m_a, kg/m: b's half of a symmetric term is weighted by it.
+    pub m_a: f64,
     /// m_b, kg/m.
     pub m_b: f64,
+    /// V_a = m_a/ρ_a, m².
+    pub vol_a: f64,
     /// V_b = m_b/ρ_b, m².
     pub vol_b: f64,
     /// y of a, m.
@@ -48,55 +53,93 @@ pub struct Pair<'a> {
     pub fluid_b: f64,
 }
 
-impl<'a> Pair<'a> {
-    /// The pair of slots `(a, b)`, a fluid, from its geometry and u_a − u_b, as both pair loops
-    /// build it; `NO_SLIP` when the walls are no-slip and `visc_dv` is filled.
+/// The arrays a [`Pair`] is read from, each sliced once to the arrays' length: a loop that builds
+/// its pairs from one source has a neighbour's slot checked against one length, not once per
+/// array and pair (the pair pass re-sliced five arrays for every pair). `NO_SLIP` when the walls
+/// are no-slip and `visc_dv` is filled.
+#[derive(Clone, Copy)]
+pub struct PairSource<'a, const NO_SLIP: bool> {
+    arrays: &'a SolverArrays,
+    pos: &'a [DVec2],
+    rho: &'a [f64],
+    mass: &'a [f64],
+    vol: &'a [f64],
+    kind: &'a [Kind],
+    visc_dv: &'a [DVec2],
+}
+
+impl<'a, const NO_SLIP: bool> PairSource<'a, NO_SLIP> {
+    /// The source over `arrays`, whose `vol` is filled (and `visc_dv`, with `NO_SLIP`).
     #[inline(always)]
-    pub fn between<const NO_SLIP: bool>(
-        arrays: &'a SolverArrays,
+    pub fn new(arrays: &'a SolverArrays) -> Self {
+        let n = arrays.len();
+        PairSource {
+            arrays,
+            pos: &arrays.pos[..n],
+            rho: &arrays.rho[..n],
+            mass: &arrays.mass[..n],
+            vol: &arrays.vol[..n],
+            kind: &arrays.kind[..n],
+            visc_dv: if NO_SLIP { &arrays.visc_dv[..n] } else { &[] },
+        }
+    }
+
+    /// The pair of slots `(a, b)`, a fluid, from its geometry and u_a − u_b.
+    #[inline(always)]
+    pub fn pair(
+        &self,
         (a, b): (usize, usize),
         rab: DVec2,
         r: f64,
         grad: DVec2,
         uab: DVec2,
-    ) -> Self {
-        // Slices of one length, so one bounds check per index serves every array.
-        let n = arrays.len();
-        let (rho, pos, kind) = (&arrays.rho[..n], &arrays.pos[..n], &arrays.kind[..n]);
+    ) -> Pair<'a> {
         // From the kind, not a stored mask: where the loop has matched on the kinds it folds.
-        let fluid_b = fluid_weight(kind[b]);
-        let (mass, vol) = (&arrays.mass[..n], &arrays.vol[..n]);
+        let fluid_b = fluid_weight(self.kind[b]);
         Pair {
-            arrays,
+            arrays: self.arrays,
             a,
             b,
             rab,
             r,
             grad,
-            rho_a: rho[a],
-            rho_b: rho[b],
-            m_b: mass[b],
-            vol_b: vol[b],
-            y_a: pos[a].y,
-            y_b: pos[b].y,
+            rho_a: self.rho[a],
+            rho_b: self.rho[b],
+            m_a: self.mass[a],
+            m_b: self.mass[b],
+            vol_a: self.vol[a],
+            vol_b: self.vol[b],
+            y_a: self.pos[a].y,
+            y_b: self.pos[b].y,
             // Slip walls exert no shear; no-slip walls add their ghost velocity to u_ab.
-            uab: if NO_SLIP {
-                uab - arrays.visc_dv[..n][b]
-            } else {
-                uab
-            },
+            uab: if NO_SLIP { uab - self.visc_dv[b] } else { uab },
             shear: if NO_SLIP { 1.0 } else { fluid_b },
             fluid_b,
         }
+    }
+}
+
+impl<'a> Pair<'a> {
+    /// The pair of slots `(a, b)`, a fluid, from its geometry and u_a − u_b, for a loop that
+    /// builds one pair here and there; a pair loop takes a [`PairSource`] once instead.
+    #[inline(always)]
+    pub fn between<const NO_SLIP: bool>(
+        arrays: &'a SolverArrays,
+        ab: (usize, usize),
+        rab: DVec2,
+        r: f64,
+        grad: DVec2,
+        uab: DVec2,
+    ) -> Self {
+        PairSource::<NO_SLIP>::new(arrays).pair(ab, rab, r, grad, uab)
     }
 
     /// The same pair seen from b, for a pair of two fluid particles (their `visc_dv` is zero,
     /// so u_ba = −u_ab): what the loop would build with b as the particle whose rates are summed.
     #[inline(always)]
     pub fn swapped(&self) -> Self {
-        let arr = self.arrays;
         Pair {
-            arrays: arr,
+            arrays: self.arrays,
             a: self.b,
             b: self.a,
             rab: -self.rab,
@@ -104,13 +147,15 @@ impl<'a> Pair<'a> {
             grad: -self.grad,
             rho_a: self.rho_b,
             rho_b: self.rho_a,
-            m_b: arr.mass[self.a],
-            vol_b: arr.vol[self.a],
+            m_a: self.m_b,
+            m_b: self.m_a,
+            vol_a: self.vol_b,
+            vol_b: self.vol_a,
             y_a: self.y_b,
             y_b: self.y_a,
             uab: -self.uab,
             shear: self.shear,
-            fluid_b: arr.fluid(self.a),
+            fluid_b: self.arrays.fluid(self.a),
         }
     }
 }
@@ -202,13 +247,12 @@ pub fn base_pair_with(
     (drho_b, acc_b): (&mut f64, &mut DVec2),
 ) {
     let arr = p.arrays;
-    let m_a = arr.mass[p.a];
     let c = (arr.vel[p.a] - arr.vel[p.b]).dot(g);
     *drho_a += p.m_b * c;
-    *drho_b += m_a * c;
+    *drho_b += p.m_a * c;
     let f = g * (arr.p_rho2[p.a] + arr.p_rho2[p.b]);
     *acc_a -= f * p.m_b;
-    *acc_b += f * m_a;
+    *acc_b += f * p.m_a;
 }
 
 /// The names of a term list joined for the plan ("pressure only" when empty).

@@ -289,7 +289,9 @@ impl SolverArrays {
     /// The neighbour walk of both visits.
     #[inline(always)]
     fn walk<const HALF: bool>(&self, a: usize, radius: f64, mut f: impl FnMut(usize, DVec2, f64)) {
-        let pa = self.pos[a];
+        // Sliced to one length, so a candidate's slot is checked once for both arrays.
+        let (pos, kind) = (&self.pos[..], &self.kind[..self.pos.len()]);
+        let pa = pos[a];
         let r2max = radius * radius;
         let l = &self.lists;
         let listed = radius <= l.radius
@@ -324,10 +326,10 @@ impl SolverArrays {
                     let b = base + m.trailing_zeros() as usize;
                     m &= m - 1;
                     // (Masking whole words by slot and a ghost bit set measured no faster.)
-                    if HALF && b <= a && self.kind[b] != Kind::Ghost {
+                    if HALF && b <= a && kind[b] != Kind::Ghost {
                         continue;
                     }
-                    let rab = pa - self.pos[b];
+                    let rab = pa - pos[b];
                     let r2 = rab.length_squared();
                     if r2 < r2max {
                         f(b, rab, r2.sqrt());

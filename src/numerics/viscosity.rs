@@ -188,7 +188,7 @@ macro_rules! viscous_pair_term {
             ) {
                 let f = self.pair(1.0, p.rho_a, p.rho_b, p.uab, p.rab, p.r, p.grad, p.shear);
                 *acc_a += f * p.m_b;
-                *acc_b -= f * p.arrays.mass[p.a];
+                *acc_b -= f * p.m_a;
             }
             fn names(&self, out: &mut Vec<&'static str>) {
                 out.push(<$t as ViscousTerm>::NAME);

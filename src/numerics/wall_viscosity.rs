@@ -82,7 +82,7 @@ impl PairTerm for MorrisWalls {
     fn add_pair(&self, p: &Pair, _: &mut f64, acc_a: &mut DVec2, _: &mut f64, acc_b: &mut DVec2) {
         let v = p.uab * (p.shear * self.factor(p));
         *acc_a += v * p.m_b;
-        *acc_b -= v * p.arrays.mass[p.a];
+        *acc_b -= v * p.m_a;
     }
     fn names(&self, out: &mut Vec<&'static str>) {
         out.push("Morris laminar, Morris–Fox–Zhu no-slip walls");

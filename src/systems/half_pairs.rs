@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use crate::ecs::components::Kind;
 use crate::numerics::kernels::Kernel;
-use crate::numerics::pair_term::{Pair, PairTerm};
+use crate::numerics::pair_term::{PairSource, PairTerm};
 use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays, par_fill};
 
 /// The smallest block, in slots, on large runs: smaller blocks would only add tasks.
@@ -122,12 +122,16 @@ fn half_row<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
     }
     let n = a.len();
     let (vel, mass, kind, p_rho2) = (&a.vel[..n], &a.mass[..n], &a.kind[..n], &a.p_rho2[..n]);
+    // The rates of one length too: a neighbour's offset is checked once for both.
+    let u = &mut u[..d.len()];
     let (ui, m_i, p_i) = (vel[i], mass[i], p_rho2[i]);
     let (mut d_i, mut acc_i) = (0.0, DVec2::ZERO);
+    // Sliced once per row: each neighbour's slot is then checked once, not once per array.
+    let src = PairSource::<NO_SLIP>::new(a);
     if !T::ZERO_AT_SELF && ki == Kind::Fluid {
         // The row loop visits i itself; a term that is not zero there gets that pair too.
         let g0 = kernel.grad(DVec2::ZERO, 0.0);
-        let p = Pair::between::<NO_SLIP>(a, (i, i), DVec2::ZERO, 0.0, g0, DVec2::ZERO);
+        let p = src.pair((i, i), DVec2::ZERO, 0.0, g0, DVec2::ZERO);
         terms.add(&p, &mut d_i, &mut acc_i);
     }
     a.for_each_half_neighbour(i, kernel.support(), |j, rij, r| {
@@ -136,8 +140,7 @@ fn half_row<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
         let uij = ui - vel[j];
         let cont = uij.dot(grad);
         // The pair as its fluid particle sees it: i, unless only j is fluid.
-        let pair =
-            |a_, b_, rab, grad, uab| Pair::between::<NO_SLIP>(a, (a_, b_), rab, r, grad, uab);
+        let pair = |a_, b_, rab, grad, uab| src.pair((a_, b_), rab, r, grad, uab);
         match (ki, kj) {
             (Kind::Fluid, Kind::Fluid) => {
                 // j's half is summed here and stored once: one read-modify-write per pair.

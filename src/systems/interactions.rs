@@ -22,7 +22,7 @@ use crate::ecs::components::Kind;
 use crate::ecs::resources::SimParams;
 use crate::numerics::diffusion::NoDiffusion;
 use crate::numerics::kernels::Kernel;
-use crate::numerics::pair_term::{Pair, PairTerm};
+use crate::numerics::pair_term::{PairSource, PairTerm};
 use crate::numerics::solver_arrays::{PAR_MIN_LEN, PairSums, SolverArrays};
 use crate::systems::density::{continuity_rate, fill_volumes};
 use crate::systems::half_pairs::half_rates;
@@ -47,6 +47,7 @@ pub(crate) fn fluid_rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
     let (ua, pa) = (vel[i], p_rho2[i]);
     let mut drho = 0.0;
     let mut acc = DVec2::ZERO;
+    let src = PairSource::<NO_SLIP>::new(a);
     a.for_each_neighbour(i, kernel.support(), |b, rab, r| {
         let grad = kernel.grad(rab, r);
         let (m_b, ub) = (mass[b], vel[b]);
@@ -54,7 +55,7 @@ pub(crate) fn fluid_rates<K: Kernel, T: PairTerm, const NO_SLIP: bool>(
             drho += m_b * (ua - ub).dot(grad);
             acc -= grad * (m_b * (pa + p_rho2[b]));
         }
-        let pair = Pair::between::<NO_SLIP>(a, (i, b), rab, r, grad, ua - ub);
+        let pair = src.pair((i, b), rab, r, grad, ua - ub);
         terms.add(&pair, &mut drho, &mut acc);
     });
     (drho, acc + gravity)
