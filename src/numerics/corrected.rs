@@ -19,7 +19,7 @@ impl PairTerm for CorrectedGradient {
     fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2) {
         let g = Renormalised.grad(p);
         let arr = p.arrays;
-        *drho += p.m_b * (arr.vel[p.a] - arr.vel[p.b]).dot(g);
+        *drho += p.m_b * (p.u_a - p.u_b).dot(g);
         *acc -= g * (p.m_b * (arr.p_rho2[p.a] + arr.p_rho2[p.b]));
     }
     /// Between fluid particles ½(L_a + L_b) ∇W only changes sign when a and b swap, so both

@@ -45,6 +45,14 @@ pub struct Pair<'a> {
     pub y_a: f64,
     /// y of b, m.
     pub y_b: f64,
+    /// u_a, m/s.
+    pub u_a: DVec2,
+    /// u_b, m/s (a wall particle's own, without the no-slip correction of `uab`).
+    pub u_b: DVec2,
+    /// p_a, Pa.
+    pub p_a: f64,
+    /// p_b, Pa.
+    pub p_b: f64,
     /// u_a − u_b for viscous terms, m/s: a no-slip wall's extrapolated ghost velocity included.
     pub uab: DVec2,
     /// 1 where b exerts shear on a (a fluid neighbour, or any neighbour at no-slip walls), else 0.
@@ -61,7 +69,9 @@ pub struct Pair<'a> {
 pub struct PairSource<'a, const NO_SLIP: bool> {
     arrays: &'a SolverArrays,
     pos: &'a [DVec2],
+    vel: &'a [DVec2],
     rho: &'a [f64],
+    p: &'a [f64],
     mass: &'a [f64],
     vol: &'a [f64],
     kind: &'a [Kind],
@@ -76,7 +86,9 @@ impl<'a, const NO_SLIP: bool> PairSource<'a, NO_SLIP> {
         PairSource {
             arrays,
             pos: &arrays.pos[..n],
+            vel: &arrays.vel[..n],
             rho: &arrays.rho[..n],
+            p: &arrays.p[..n],
             mass: &arrays.mass[..n],
             vol: &arrays.vol[..n],
             kind: &arrays.kind[..n],
@@ -111,6 +123,10 @@ impl<'a, const NO_SLIP: bool> PairSource<'a, NO_SLIP> {
             vol_b: self.vol[b],
             y_a: self.pos[a].y,
             y_b: self.pos[b].y,
+            u_a: self.vel[a],
+            u_b: self.vel[b],
+            p_a: self.p[a],
+            p_b: self.p[b],
             // Slip walls exert no shear; no-slip walls add their ghost velocity to u_ab.
             uab: if NO_SLIP { uab - self.visc_dv[b] } else { uab },
             shear: if NO_SLIP { 1.0 } else { fluid_b },
@@ -153,6 +169,10 @@ impl<'a> Pair<'a> {
             vol_b: self.vol_a,
             y_a: self.y_b,
             y_b: self.y_a,
+            u_a: self.u_b,
+            u_b: self.u_a,
+            p_a: self.p_b,
+            p_b: self.p_a,
             uab: -self.uab,
             shear: self.shear,
             fluid_b: self.arrays.fluid(self.a),
@@ -247,7 +267,7 @@ pub fn base_pair_with(
     (drho_b, acc_b): (&mut f64, &mut DVec2),
 ) {
     let arr = p.arrays;
-    let c = (arr.vel[p.a] - arr.vel[p.b]).dot(g);
+    let c = (p.u_a - p.u_b).dot(g);
     *drho_a += p.m_b * c;
     *drho_b += p.m_a * c;
     let f = g * (arr.p_rho2[p.a] + arr.p_rho2[p.b]);

@@ -67,11 +67,10 @@ impl<G: GradientCorrection> Riemann<G> {
     /// (P*, u*) of pair `p`, its pressure jump scaled by `fluid_b` (1 between fluid particles).
     #[inline(always)]
     fn pair_state(&self, p: &Pair, fluid_b: f64) -> (f64, DVec2) {
-        let arr = p.arrays;
         // r_ab = r_a − r_b, so the direction from a to b is −r_ab/r; the row loop visits a
         // itself (r = 0, ∇W = 0), where the guard keeps e finite.
         let e = p.rab * (-1.0 / p.r.max(f64::MIN_POSITIVE));
-        let (pa, pb) = (arr.p[p.a], arr.p[p.b]);
+        let (pa, pb) = (p.p_a, p.p_b);
         // The pressure jump diffuses density. Its hydrostatic part ρ0 g·r_ab is left out (as
         // Fourtakas et al. do for δ-SPH), else a still tank's density gradient diffuses away
         // and the water sinks; and it acts between fluid particles only, since a wall
@@ -82,7 +81,7 @@ impl<G: GradientCorrection> Riemann<G> {
         // (friction the wall does not have), and the dynamic wall's own density already holds
         // the fluid off. With it the accurate preset's surge front lagged the other presets'
         // and its far-wall plateau sat a third below theirs (docs/VALIDATION.md, 2026-12-22).
-        self.star_state((pa, pb, jump), arr.vel[p.a], arr.vel[p.b], e, fluid_b)
+        self.star_state((pa, pb, jump), p.u_a, p.u_b, e, fluid_b)
     }
 }
 
@@ -92,7 +91,7 @@ impl<G: GradientCorrection> PairTerm for Riemann<G> {
     const BASE: bool = false;
     #[inline(always)]
     fn add(&self, p: &Pair, drho: &mut f64, acc: &mut DVec2) {
-        let ua = p.arrays.vel[p.a];
+        let ua = p.u_a;
         let (p_star, u_star) = self.pair_state(p, p.fluid_b);
         let g = self.grad.grad(p);
         *drho += 2.0 * p.rho_a * p.vol_b * (ua - u_star).dot(g);
@@ -109,15 +108,14 @@ impl<G: GradientCorrection> PairTerm for Riemann<G> {
         drho_b: &mut f64,
         acc_b: &mut DVec2,
     ) {
-        let arr = p.arrays;
-        let (ua, ub) = (arr.vel[p.a], arr.vel[p.b]);
+        let (ua, ub) = (p.u_a, p.u_b);
         let (p_star, u_star) = self.pair_state(p, 1.0);
         let (ga, gb) = self.grad.grad_both(p);
         *drho_a += 2.0 * p.rho_a * p.vol_b * (ua - u_star).dot(ga);
-        *drho_b += 2.0 * p.rho_b * arr.vol[p.a] * (ub - u_star).dot(gb);
+        *drho_b += 2.0 * p.rho_b * p.vol_a * (ub - u_star).dot(gb);
         let q = 2.0 * p_star / (p.rho_a * p.rho_b);
         *acc_a -= ga * (p.m_b * q);
-        *acc_b -= gb * (arr.mass[p.a] * q);
+        *acc_b -= gb * (p.m_a * q);
     }
     fn names(&self, out: &mut Vec<&'static str>) {
         out.push("Riemann continuity and pressure (Zhang et al. 2017)");

@@ -58,7 +58,7 @@ impl MorrisWalls {
             } else {
                 self.beta_max
             };
-            return (arr.vel[p.a] - arr.vel[p.b]) * (beta * p.shear);
+            return (p.u_a - p.u_b) * (beta * p.shear);
         }
         p.uab * p.shear
     }
