@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use crate::ecs::components::Kind;
 use crate::ecs::resources::SimParams;
 use crate::numerics::kernels::Kernel;
-use crate::numerics::pair_term::{Pair, PairTerm};
+use crate::numerics::pair_term::{PairSource, PairTerm};
 use crate::numerics::solver_arrays::{PAR_MIN_LEN, SolverArrays};
 use crate::systems::density::fill_volumes;
 use crate::systems::interactions::PairTerms;
@@ -25,33 +25,12 @@ fn rates_of<K: Kernel, T: PairTerm>(
     terms: &T,
     i: usize,
 ) -> (f64, DVec2) {
-    let (ua, rho_a, y_a) = (a.vel[i], a.rho[i], a.pos[i].y);
+    let ua = a.vel[i];
     let (mut drho, mut acc) = (0.0, DVec2::ZERO);
+    // Slip walls here (no no-slip ghost velocity, shear only from fluid neighbours).
+    let src = PairSource::<false>::new(a);
     a.for_each_neighbour(i, kernel.support(), |b, rab, r| {
-        let fluid_b = a.fluid(b);
-        let pair = Pair {
-            arrays: a,
-            a: i,
-            b,
-            rab,
-            r,
-            grad: kernel.grad(rab, r),
-            rho_a,
-            rho_b: a.rho[b],
-            m_a: a.mass[i],
-            m_b: a.mass[b],
-            vol_a: a.vol[i],
-            vol_b: a.vol[b],
-            y_a,
-            y_b: a.pos[b].y,
-            u_a: ua,
-            u_b: a.vel[b],
-            p_a: a.p[i],
-            p_b: a.p[b],
-            uab: ua - a.vel[b],
-            shear: fluid_b,
-            fluid_b,
-        };
+        let pair = src.pair((i, b), rab, r, kernel.grad(rab, r), ua - a.vel[b]);
         terms.add(&pair, &mut drho, &mut acc);
     });
     (drho, acc)
