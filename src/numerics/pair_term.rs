@@ -136,20 +136,6 @@ impl<'a, const NO_SLIP: bool> PairSource<'a, NO_SLIP> {
 }
 
 impl<'a> Pair<'a> {
-    /// The pair of slots `(a, b)`, a fluid, from its geometry and u_a − u_b, for a loop that
-    /// builds one pair here and there; a pair loop takes a [`PairSource`] once instead.
-    #[inline(always)]
-    pub fn between<const NO_SLIP: bool>(
-        arrays: &'a SolverArrays,
-        ab: (usize, usize),
-        rab: DVec2,
-        r: f64,
-        grad: DVec2,
-        uab: DVec2,
-    ) -> Self {
-        PairSource::<NO_SLIP>::new(arrays).pair(ab, rab, r, grad, uab)
-    }
-
     /// The same pair seen from b, for a pair of two fluid particles (their `visc_dv` is zero,
     /// so u_ba = −u_ab): what the loop would build with b as the particle whose rates are summed.
     #[inline(always)]
